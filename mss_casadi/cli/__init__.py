@@ -1,0 +1,61 @@
+"""Command line: ``mss-casadi <command> ...``.
+
+Each command lives in its own module of this package and exposes
+``add_parser(subparsers)``, which registers the sub-parser and sets
+``func`` to a callable taking the parsed arguments and returning an exit
+status. User mistakes (:class:`~mss_casadi.errors.ConfigError`) are printed
+without a traceback and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from ..errors import ConfigError
+
+__all__ = ["main", "COMMANDS"]
+
+#: Command modules, in the order ``--help`` lists them. A module that does not exist yet is skipped.
+COMMANDS = ("simulate", "nominal", "compare", "montecarlo", "lcvx", "gap", "checks", "sweep", "reproduce")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="mss-casadi",
+        description="Robust fuel-efficient terrain-avoiding landing guidance: MSS-OTALG and the laws it grew from.",
+    )
+    from .. import __version__
+
+    parser.add_argument("--version", action="version", version=f"mss-casadi {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        try:
+            mod = importlib.import_module(f"{__name__}.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"{__name__}.{name}":
+                continue
+            raise
+        mod.add_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except ConfigError as exc:
+        print(f"mss-casadi {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"mss-casadi {args.command}: interrupted; finished results are kept", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

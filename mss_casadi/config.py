@@ -1,0 +1,521 @@
+"""Configuration: frozen, validated dataclasses with the paper's values as defaults.
+
+Every section validates itself on construction and raises
+:class:`~mss_casadi.errors.ConfigError` with the offending value, the allowed
+range and the fix. :func:`load_config` reads a TOML file whose tables are the
+sections below (``[vehicle]``, ``[planet]``, ``[terrain]``, ``[barrier]``,
+``[mss]``, ``[aug_osg]``, ``[scenario]``, ``[simulation]``); unknown tables or
+keys are errors.
+
+The defaults are those of Sec. 5.1 of the paper (see
+``../shared/notes/formulation.md`` section 1 for the table).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+from .errors import ConfigError
+
+__all__ = [
+    "Vehicle",
+    "Planet",
+    "Terrain",
+    "Barrier",
+    "MSSGains",
+    "AugOSGGains",
+    "Scenario",
+    "SimOptions",
+    "Config",
+    "load_config",
+    "config_from_dict",
+    "config_to_toml",
+    "NOMINAL_R0",
+    "NOMINAL_V0",
+    "VERTICAL_RULES",
+]
+
+#: Nominal initial state of Sec. 5.2.
+NOMINAL_R0 = (1051.86, 562.15, 2459.07)
+NOMINAL_V0 = (-165.0, -26.91, 9.45)
+
+#: Vertical-barrier rules (formulation notes, item 5).
+VERTICAL_RULES = ("gated", "footprint")
+
+
+# ---------------------------------------------------------------- validators
+def _num(section: str, name: str, value: Any) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{section}.{name} = {value!r} is not a number; give a finite real number") from None
+    if isinstance(value, bool) or not math.isfinite(x):
+        raise ConfigError(f"{section}.{name} = {value!r} is not a finite number; give a finite real number")
+    return x
+
+
+def _positive(section: str, name: str, value: Any) -> float:
+    x = _num(section, name, value)
+    if x <= 0:
+        raise ConfigError(f"{section}.{name} = {value!r} must be > 0; give a positive value")
+    return x
+
+
+def _nonneg(section: str, name: str, value: Any) -> float:
+    x = _num(section, name, value)
+    if x < 0:
+        raise ConfigError(f"{section}.{name} = {value!r} must be >= 0; give zero or a positive value")
+    return x
+
+
+def _vec(section: str, name: str, value: Any, n: int | None = 3) -> tuple[float, ...]:
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        raise ConfigError(f"{section}.{name} = {value!r} must be a list of {n or 'one or more'} numbers")
+    try:
+        items = list(value)
+    except TypeError:
+        raise ConfigError(f"{section}.{name} = {value!r} must be a list of {n or 'one or more'} numbers") from None
+    if n is not None and len(items) != n:
+        raise ConfigError(f"{section}.{name} = {value!r} has {len(items)} entries; give exactly {n}")
+    if n is None and len(items) < 1:
+        raise ConfigError(f"{section}.{name} is empty; give at least one value")
+    return tuple(_num(section, f"{name}[{i}]", v) for i, v in enumerate(items))
+
+
+def _axis3(section: str, name: str, value: Any) -> tuple[float, float, float]:
+    """A per-axis constant: a scalar (same on every axis) or three positive numbers."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        v = _positive(section, name, value)
+        return (v, v, v)
+    vals = _vec(section, name, value, 3)
+    for i, v in enumerate(vals):
+        if v <= 0:
+            raise ConfigError(f"{section}.{name}[{i}] = {v!r} must be > 0; give positive constants")
+    return vals  # type: ignore[return-value]
+
+
+class _Section:
+    """Mixin: frozen dataclass section with TOML round trip."""
+
+    _section = ""
+
+    def __post_init__(self) -> None:  # pragma: no cover - overridden
+        pass
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]):
+        if not isinstance(data, dict):
+            raise ConfigError(f"[{cls._section}] must be a table of keys, got {data!r}")
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise ConfigError(
+                f"unknown key(s) {unknown} in [{cls._section}]; allowed keys: {sorted(names)}"
+            )
+        return cls(**data)
+
+    def to_dict(self) -> dict[str, Any]:
+        out = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if v is None:
+                continue
+            out[f.name] = list(v) if isinstance(v, tuple) else v
+        return out
+
+
+# ------------------------------------------------------------------ sections
+@dataclass(frozen=True)
+class Vehicle(_Section):
+    """Point-mass lander (Sec. 5.1)."""
+
+    isp: float = 225.0
+    """Specific impulse I_sp [s]."""
+    t_max: float = 31000.0
+    """Maximum thrust magnitude T_max [N] (norm limit, notes item 7)."""
+    m0: float = 1905.0
+    """Initial (wet) mass [kg]."""
+    tau: float = 0.0556
+    """First-order thruster lag time constant [s] (90 % of a step in 50 ms)."""
+    dry_mass: float | None = None
+    """Optional dry mass [kg]; the paper's lander has none (used by the convex reference)."""
+
+    _section = "vehicle"
+
+    def __post_init__(self) -> None:
+        for n in ("isp", "t_max", "m0", "tau"):
+            object.__setattr__(self, n, _positive("vehicle", n, getattr(self, n)))
+        if self.dry_mass is not None:
+            dm = _positive("vehicle", "dry_mass", self.dry_mass)
+            if dm >= self.m0:
+                raise ConfigError(
+                    f"vehicle.dry_mass = {dm} must be below vehicle.m0 = {self.m0}; lower dry_mass or raise m0"
+                )
+            object.__setattr__(self, "dry_mass", dm)
+
+
+@dataclass(frozen=True)
+class Planet(_Section):
+    """Uniform gravity field g = [0, 0, -g] (Mars by default)."""
+
+    g: float = 3.7114
+    """Local gravity magnitude [m/s^2]."""
+    g_e: float = 9.807
+    """Earth's standard gravity for the mass-flow law [m/s^2]."""
+
+    _section = "planet"
+
+    def __post_init__(self) -> None:
+        for n in ("g", "g_e"):
+            object.__setattr__(self, n, _positive("planet", n, getattr(self, n)))
+
+    @property
+    def gravity(self) -> tuple[float, float, float]:
+        return (0.0, 0.0, -self.g)
+
+
+@dataclass(frozen=True)
+class Terrain(_Section):
+    """n-step terrain around the landing site (the origin).
+
+    Step j (1-based) has height ``heights[j-1]`` and starts at infinity-norm
+    horizontal distance ``widths[j-1]`` from the origin; inside ``widths[0]``
+    the ground is at height 0 (h_0 = w_0 = 0). Same shape on the x and y axes.
+    """
+
+    heights: tuple[float, ...] = (500.0, 1000.0)
+    """Step heights h_1 < ... < h_n [m]."""
+    widths: tuple[float, ...] = (600.0, 1000.0)
+    """Step inner edges w_1 < ... < w_n [m] (infinity-norm distance from the origin)."""
+
+    _section = "terrain"
+
+    def __post_init__(self) -> None:
+        h = _vec("terrain", "heights", self.heights, None)
+        w = _vec("terrain", "widths", self.widths, None)
+        if len(h) != len(w):
+            raise ConfigError(
+                f"terrain.heights has {len(h)} steps but terrain.widths has {len(w)}; give one width per height"
+            )
+        for name, seq in (("heights", h), ("widths", w)):
+            prev = 0.0
+            for i, x in enumerate(seq):
+                if x <= prev:
+                    raise ConfigError(
+                        f"terrain.{name}[{i}] = {x} must be > {prev} (steps strictly increasing and positive); "
+                        f"sort the steps and drop duplicates"
+                    )
+                prev = x
+        object.__setattr__(self, "heights", h)
+        object.__setattr__(self, "widths", w)
+
+    @property
+    def n(self) -> int:
+        return len(self.heights)
+
+
+@dataclass(frozen=True)
+class Barrier(_Section):
+    """Barrier polynomials (eq. rho_ij), vertical barrier and divert constants (eq. p_i)."""
+
+    lambdas: tuple[float, ...] = (20.0, 6.0)
+    """Exponent lambda_j of each horizontal barrier polynomial (positive even integers), one per step."""
+    theta_top_deg: float = 0.05
+    """Slope angle theta_{n+1} of the linear top barrier [deg], in (0, 90)."""
+    l1: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    """Divert constant l_1 per axis (x, y, z); a scalar applies to every axis."""
+    l2: tuple[float, float, float] = (9500.0, 9500.0, 9500.0)
+    """Divert constant l_2 per axis."""
+    l3: tuple[float, float, float] = (500.0, 500.0, 500.0)
+    """Divert constant l_3 per axis."""
+    delta: float | None = None
+    """Vertical margin delta [m]; default 1.2 d* (eq. d_crit, z-axis constants). Must exceed d*."""
+    vertical_rule: str = "gated"
+    """Vertical-barrier rule: "gated" (authors' altitude-gated rule) or "footprint" (step under the lander)."""
+
+    _section = "barrier"
+
+    def __post_init__(self) -> None:
+        lam = _vec("barrier", "lambdas", self.lambdas, None)
+        for i, x in enumerate(lam):
+            if x <= 0 or x != int(x) or int(x) % 2:
+                raise ConfigError(
+                    f"barrier.lambdas[{i}] = {x} must be a positive even integer (2, 4, 6, ...); e.g. 20 or 6"
+                )
+        object.__setattr__(self, "lambdas", lam)
+        th = _num("barrier", "theta_top_deg", self.theta_top_deg)
+        if not 0 < th < 90:
+            raise ConfigError(f"barrier.theta_top_deg = {th} must be in (0, 90) degrees; the paper uses 0.05")
+        object.__setattr__(self, "theta_top_deg", th)
+        for n in ("l1", "l2", "l3"):
+            object.__setattr__(self, n, _axis3("barrier", n, getattr(self, n)))
+        if self.vertical_rule not in VERTICAL_RULES:
+            raise ConfigError(
+                f"barrier.vertical_rule = {self.vertical_rule!r} is unknown; choose one of {list(VERTICAL_RULES)}"
+            )
+        if self.delta is not None:
+            d = _positive("barrier", "delta", self.delta)
+            dstar = self.d_star[2]
+            if d <= dstar:
+                raise ConfigError(
+                    f"barrier.delta = {d} m must exceed d* = {dstar:.4g} m (eq. d_crit, z-axis); "
+                    f"give a larger margin or omit it for 1.2 d*"
+                )
+            object.__setattr__(self, "delta", d)
+
+    @property
+    def d_star(self) -> tuple[float, float, float]:
+        """d* per axis, eq. (d_crit) (evaluated from its CasADi definition)."""
+        from .barriers import critical_distance  # local import: barriers imports config
+
+        return tuple(float(critical_distance(a, b)) for a, b in zip(self.l1, self.l2))  # type: ignore[return-value]
+
+    @property
+    def vertical_margin(self) -> float:
+        """delta [m]: the given value, or 1.2 d* (z-axis constants)."""
+        return self.delta if self.delta is not None else 1.2 * self.d_star[2]
+
+    def check_terrain(self, terrain: Terrain) -> None:
+        if len(self.lambdas) != terrain.n:
+            raise ConfigError(
+                f"barrier.lambdas has {len(self.lambdas)} entries but the terrain has {terrain.n} steps; "
+                f"give one lambda per step"
+            )
+
+
+@dataclass(frozen=True)
+class MSSGains(_Section):
+    """MSS-OTALG gains: eq. (surf2) Lambda, eq. (phi_i_FINAL) k1, k2, a_pmax, boundary layer eps."""
+
+    Lambda: float = 2.0
+    """Virtual-controller exponent Lambda > 1 (Theorem 1); eq. (V2dotFin) needs 2 or 3 (notes item 3)."""
+    k1: float = 0.8
+    """Sliding-gain weight on the divert term, k1 >= 0."""
+    k2: float = 0.2
+    """Sliding-gain weight on the disturbance bound, k2 >= 0."""
+    eps: float = 0.1
+    """Saturation boundary-layer width eps > 0 (replaces sgn)."""
+    a_pmax: float | None = None
+    """Disturbance bound a_pmax [m/s^2]; default 0.3 T_max / (m0 - 450 kg) (notes item 4)."""
+
+    _section = "mss"
+
+    def __post_init__(self) -> None:
+        lam = _num("mss", "Lambda", self.Lambda)
+        if lam <= 1:
+            raise ConfigError(f"mss.Lambda = {lam} must be > 1 (Theorem 1); the paper's analysis needs 2 or 3")
+        object.__setattr__(self, "Lambda", lam)
+        for n in ("k1", "k2"):
+            object.__setattr__(self, n, _nonneg("mss", n, getattr(self, n)))
+        object.__setattr__(self, "eps", _positive("mss", "eps", self.eps))
+        if self.a_pmax is not None:
+            object.__setattr__(self, "a_pmax", _nonneg("mss", "a_pmax", self.a_pmax))
+
+
+@dataclass(frozen=True)
+class AugOSGGains(_Section):
+    """Augmented optimal sliding guidance (reconstruction, notes section 3)."""
+
+    phi: float = 1.5
+    """Constant per-axis sliding gain Phi_OSG [m/s^2]."""
+    eps: float = 0.1
+    """Saturation boundary-layer width [m/s]."""
+    c: float = 500.0
+    """Zhang et al. (2017) altitude-penalty weight c."""
+    d: float = 1.0
+    """Zhang et al. (2017) altitude-penalty length d [m] (u = d^2 / 3)."""
+
+    _section = "aug_osg"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "phi", _nonneg("aug_osg", "phi", self.phi))
+        object.__setattr__(self, "eps", _positive("aug_osg", "eps", self.eps))
+        object.__setattr__(self, "c", _nonneg("aug_osg", "c", self.c))
+        object.__setattr__(self, "d", _positive("aug_osg", "d", self.d))
+
+
+@dataclass(frozen=True)
+class Scenario(_Section):
+    """Initial state, final time and disturbances of one run."""
+
+    r0: tuple[float, float, float] = NOMINAL_R0
+    """Initial position [m] (ENU, landing site at the origin)."""
+    v0: tuple[float, float, float] = NOMINAL_V0
+    """Initial velocity [m/s]."""
+    t_f: float = 100.0
+    """Fixed final time [s]."""
+    perturbation: bool = False
+    """Atmospheric perturbation a_p = amp * a_c * sin(omega t) on (Sec. 5.3.2)."""
+    perturbation_amplitude: float = 0.3
+    perturbation_omega: float = math.pi / 3
+    """Perturbation angular frequency [rad/s]."""
+    thrust_error: bool = True
+    """Per-axis uniform thrust error on."""
+    thrust_error_bound: float = 0.05
+    """Half-width of the uniform per-axis thrust error (0.05 = +-5 %)."""
+    thrust_error_interval: float = 0.1
+    """Each draw is held for this long [s] (notes item 7)."""
+    seed: int = 0
+    """Seed of the thrust-error draws."""
+
+    _section = "scenario"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "r0", _vec("scenario", "r0", self.r0, 3))
+        object.__setattr__(self, "v0", _vec("scenario", "v0", self.v0, 3))
+        object.__setattr__(self, "t_f", _positive("scenario", "t_f", self.t_f))
+        for n in ("perturbation", "thrust_error"):
+            if not isinstance(getattr(self, n), bool):
+                raise ConfigError(f"scenario.{n} = {getattr(self, n)!r} must be true or false")
+        object.__setattr__(
+            self, "perturbation_amplitude", _nonneg("scenario", "perturbation_amplitude", self.perturbation_amplitude)
+        )
+        object.__setattr__(self, "perturbation_omega", _num("scenario", "perturbation_omega", self.perturbation_omega))
+        b = _nonneg("scenario", "thrust_error_bound", self.thrust_error_bound)
+        if b >= 1:
+            raise ConfigError(f"scenario.thrust_error_bound = {b} must be < 1 (a fraction); the paper uses 0.05")
+        object.__setattr__(self, "thrust_error_bound", b)
+        object.__setattr__(
+            self, "thrust_error_interval", _positive("scenario", "thrust_error_interval", self.thrust_error_interval)
+        )
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"scenario.seed = {self.seed!r} must be a non-negative integer")
+
+
+@dataclass(frozen=True)
+class SimOptions(_Section):
+    """Integrator and stop-rule options."""
+
+    touchdown_altitude: float = 0.05
+    """Stop when r_z falls to this altitude [m] (Sec. 5.1)."""
+    t_go_min: float = 0.01
+    """Floor on t_go in every 1/t_go term [s] (notes item 8)."""
+    rtol: float = 1e-10
+    atol: float = 1e-8
+    output_dt: float = 0.1
+    """Spacing of the uniform output grid [s]; must divide the thrust-error interval or be a multiple of it."""
+    max_steps: int = 100000
+    """CVODES max_num_steps per interval."""
+
+    _section = "simulation"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "touchdown_altitude", _nonneg("simulation", "touchdown_altitude", self.touchdown_altitude))
+        for n in ("t_go_min", "rtol", "atol", "output_dt"):
+            object.__setattr__(self, n, _positive("simulation", n, getattr(self, n)))
+        if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or self.max_steps < 1:
+            raise ConfigError(f"simulation.max_steps = {self.max_steps!r} must be a positive integer")
+
+
+_SECTIONS = {
+    "vehicle": Vehicle,
+    "planet": Planet,
+    "terrain": Terrain,
+    "barrier": Barrier,
+    "mss": MSSGains,
+    "aug_osg": AugOSGGains,
+    "scenario": Scenario,
+    "simulation": SimOptions,
+}
+
+
+@dataclass(frozen=True)
+class Config:
+    """All sections of one run. ``Config()`` is the paper's nominal case."""
+
+    vehicle: Vehicle = field(default_factory=Vehicle)
+    planet: Planet = field(default_factory=Planet)
+    terrain: Terrain = field(default_factory=Terrain)
+    barrier: Barrier = field(default_factory=Barrier)
+    mss: MSSGains = field(default_factory=MSSGains)
+    aug_osg: AugOSGGains = field(default_factory=AugOSGGains)
+    scenario: Scenario = field(default_factory=Scenario)
+    simulation: SimOptions = field(default_factory=SimOptions)
+
+    def __post_init__(self) -> None:
+        self.barrier.check_terrain(self.terrain)
+        from .barriers import check_initial_state  # local: barriers imports config
+
+        check_initial_state(self)
+
+    @property
+    def a_pmax(self) -> float:
+        """Disturbance bound of eq. (phi_i_FINAL): given, or 0.3 T_max / (m0 - 450 kg) (notes item 4)."""
+        if self.mss.a_pmax is not None:
+            return self.mss.a_pmax
+        m_min = max(self.vehicle.m0 - 450.0, 1e-6)
+        return 0.3 * self.vehicle.t_max / m_min
+
+    def with_(self, **sections: Any) -> "Config":
+        """Copy with some sections replaced, or updated from dicts: ``cfg.with_(scenario={"seed": 3})``."""
+        new = {}
+        for name, value in sections.items():
+            if name not in _SECTIONS:
+                raise ConfigError(f"unknown configuration section {name!r}; sections: {sorted(_SECTIONS)}")
+            if isinstance(value, dict):
+                value = replace(getattr(self, name), **value)
+            new[name] = value
+        return replace(self, **new)
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        return {name: getattr(self, name).to_dict() for name in _SECTIONS}
+
+
+def config_from_dict(data: dict[str, Any]) -> Config:
+    """Build a :class:`Config` from nested dicts (e.g. parsed TOML)."""
+    if not isinstance(data, dict):
+        raise ConfigError("the configuration must be a table of sections")
+    unknown = sorted(set(data) - set(_SECTIONS))
+    if unknown:
+        raise ConfigError(f"unknown section(s) {unknown}; allowed sections: {sorted(_SECTIONS)}")
+    try:
+        kwargs = {name: cls.from_dict(data[name]) for name, cls in _SECTIONS.items() if name in data}
+    except TypeError as exc:  # wrong value types reaching dataclass init
+        raise ConfigError(str(exc)) from None
+    return Config(**kwargs)
+
+
+def load_config(path: str | Path) -> Config:
+    """Read a TOML configuration file; missing sections and keys keep the paper's defaults."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"cannot read configuration file {str(p)!r}: {exc.strerror}; check the path") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"configuration file {str(p)!r} is not valid TOML: {exc}") from None
+    return config_from_dict(data)
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def config_to_toml(cfg: Config) -> str:
+    """Serialise a :class:`Config` to TOML text that :func:`load_config` reads back to the same value."""
+    lines = []
+    for name, table in cfg.to_dict().items():
+        lines.append(f"[{name}]")
+        for k, v in table.items():
+            lines.append(f"{k} = {_toml_value(v)}")
+        lines.append("")
+    return "\n".join(lines)
+
+
+# dataclasses.replace on sections re-runs __post_init__, so replaced values are validated too.
+_ = dataclasses

@@ -1,0 +1,89 @@
+"""Lander dynamics as CasADi expressions: eq. (dynamics) with thruster lag, thrust clip and error.
+
+State ``x = [r (3), v (3), m, a (3)]``: position, velocity, mass and the lagged
+thrust acceleration. Parameters ``p = [e (3), amp]``: the per-axis thrust
+error of the current hold interval and the perturbation amplitude.
+
+* Lag (Sec. 5.1): a-dot = (a_cmd - a) / tau.
+* Thrust (notes item 7): T = m a, norm clipped at T_max, then each axis scaled
+  by (1 + e_i), e_i uniform in [-b, b] and held over an interval.
+* Perturbation (Sec. 5.3.2): a_p = amp * (T / m) * sin(omega t), taken of the
+  applied thrust acceleration.
+* Mass flow from the actual thrust: m-dot = -||T|| / (I_sp g_e).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import casadi as ca
+
+from .config import Config
+from .guidance import guidance_expressions
+
+__all__ = [
+    "STATE_SIZE",
+    "PARAM_SIZE",
+    "point_mass_rhs",
+    "clipped_thrust",
+    "closed_loop_expressions",
+    "closed_loop_functions",
+    "initial_state",
+]
+
+STATE_SIZE = 10
+PARAM_SIZE = 4
+
+
+def point_mass_rhs(r, v, m, thrust, g, isp, g_e, a_p=0.0):
+    """Eq. (dynamics): r-dot = v, v-dot = T/m + g + a_p, m-dot = -||T|| / (I_sp g_e)."""
+    return v, thrust / m + g + a_p, -safe_norm(thrust) / (isp * g_e)
+
+
+def safe_norm(x):
+    """Euclidean norm, with a smooth floor so that its derivative exists at 0."""
+    return ca.sqrt(ca.sumsqr(x) + 1e-300)
+
+
+def clipped_thrust(a, m, t_max):
+    """T = m a with its norm clipped at T_max (one gimballed engine, notes item 7)."""
+    thrust = m * a
+    return thrust * ca.fmin(1.0, t_max / safe_norm(thrust))
+
+
+def closed_loop_expressions(law: str, cfg: Config, t, x, p) -> dict:
+    """Right-hand side and outputs of the closed loop at (t, x, p)."""
+    r, v, m, a = x[0:3], x[3:6], x[6], x[7:10]
+    err, amp = p[0:3], p[3]
+    out = guidance_expressions(law, cfg, t, r, v, m)
+    thrust = clipped_thrust(a, m, cfg.vehicle.t_max) * (1.0 + err)
+    a_thrust = thrust / m
+    a_p = amp * a_thrust * ca.sin(cfg.scenario.perturbation_omega * t)
+    g = ca.DM(cfg.planet.gravity)
+    rdot, vdot, mdot = point_mass_rhs(r, v, m, thrust, g, cfg.vehicle.isp, cfg.planet.g_e, a_p)
+    adot = (out["a_cmd"] - a) / cfg.vehicle.tau
+    out.update(ode=ca.vertcat(rdot, vdot, mdot, adot), thrust=thrust, a_p=a_p)
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def closed_loop_functions(law: str, cfg: Config) -> tuple[ca.Function, ca.Function]:
+    """``(f, diag)``: ``f(t, x, p) -> x_dot`` and ``diag(t, x, p) -> guidance outputs, thrust, a_p``."""
+    t = ca.SX.sym("t")
+    x = ca.SX.sym("x", STATE_SIZE)
+    p = ca.SX.sym("p", PARAM_SIZE)
+    e = closed_loop_expressions(law, cfg, t, x, p)
+    f = ca.Function("f", [t, x, p], [e["ode"]], ["t", "x", "params"], ["ode"])
+    names = ["a_cmd", "zem_zev", "divert", "sliding", "s1", "s2", "Phi", "p", "d", "thrust", "a_p"]
+    diag = ca.Function("diag", [t, x, p], [e[k] for k in names], ["t", "x", "params"], names)
+    return f, diag
+
+
+def initial_state(law: str, cfg: Config):
+    """x(0): the scenario's r0, v0, the vehicle's m0, and the lag state at the t = 0 command."""
+    from .guidance import guidance_function
+
+    r0 = ca.DM(cfg.scenario.r0)
+    v0 = ca.DM(cfg.scenario.v0)
+    a0 = guidance_function(law, cfg)(0.0, r0, v0, cfg.vehicle.m0)[0]
+    return ca.vertcat(r0, v0, cfg.vehicle.m0, a0)

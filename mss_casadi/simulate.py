@@ -1,0 +1,273 @@
+"""Closed-loop simulation with CVODES (through CasADi), touchdown detection and terminal summary.
+
+The flight is integrated interval by interval: each thrust-error draw is held
+over ``scenario.thrust_error_interval`` seconds (notes item 7), so CVODES is
+restarted at each interval boundary. Time is scaled inside each call
+(x' = L f(t0 + L s, x), s in [0, 1]) so that one compiled integrator serves
+every interval. Touchdown (r_z = ``simulation.touchdown_altitude``) is located
+by Newton iteration on the interval length, each iterate an integrator call,
+to better than 1e-9 s.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from .barriers import terrain_model
+from .config import Config
+from .dynamics import PARAM_SIZE, STATE_SIZE, closed_loop_functions, initial_state
+from .errors import ConfigError
+from .guidance import check_law
+
+__all__ = [
+    "Summary",
+    "Trajectory",
+    "SimulationResult",
+    "thrust_error_draws",
+    "simulate",
+    "summarize",
+    "interval_layout",
+]
+
+TOUCHDOWN_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Summary:
+    """Terminal summary of one run (notes item 9)."""
+
+    law: str
+    status: str
+    """"landed", "timeout" (t_f reached before touchdown) or "failed"."""
+    reason: str
+    fuel_used_kg: float
+    touchdown_time_s: float
+    final_position_m: tuple[float, float, float]
+    final_velocity_mps: tuple[float, float, float]
+    miss_distance_m: float
+    """3-D distance of the final position from the landing site (includes the touchdown altitude)."""
+    horizontal_miss_m: float
+    min_terrain_clearance_m: float
+    """Smallest height above the step under the lander over the flight (the touchdown itself included)."""
+    min_step_clearance_m: float
+    """Smallest clearance while over a step (||(x, y)||_inf >= w_1); inf if never over a step."""
+    terrain_violated: bool
+    peak_thrust_n: float
+    seed: int
+    perturbation: bool
+    wall_time_s: float = float("nan")
+
+    @property
+    def dx_m(self) -> float:
+        return self.final_position_m[0]
+
+    @property
+    def dy_m(self) -> float:
+        return self.final_position_m[1]
+
+    @property
+    def dvz_mps(self) -> float:
+        return self.final_velocity_mps[2]
+
+    def to_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["final_position_m"] = list(self.final_position_m)
+        d["final_velocity_mps"] = list(self.final_velocity_mps)
+        return d
+
+
+@dataclass
+class Trajectory:
+    """Trajectory on a uniform output grid, with all guidance diagnostics (arrays of N rows)."""
+
+    t: np.ndarray
+    r: np.ndarray
+    v: np.ndarray
+    m: np.ndarray
+    a_lag: np.ndarray
+    diagnostics: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __getattr__(self, name):  # a_cmd, zem_zev, divert, sliding, s1, s2, Phi, p, d, thrust, a_p
+        diag = self.__dict__.get("diagnostics", {})
+        if name in diag:
+            return diag[name]
+        raise AttributeError(name)
+
+
+@dataclass
+class SimulationResult:
+    summary: Summary
+    trajectory: Trajectory
+    config: Config
+
+
+def interval_layout(cfg: Config) -> tuple[float, int, int]:
+    """(interval length, number of intervals, outputs per interval) for one flight."""
+    sc, so = cfg.scenario, cfg.simulation
+    dt_e = sc.thrust_error_interval
+    n_int = math.ceil(sc.t_f / dt_e - 1e-9)
+    k = dt_e / so.output_dt
+    if abs(k - round(k)) > 1e-9 or round(k) < 1:
+        raise ConfigError(
+            f"simulation.output_dt = {so.output_dt} s must divide scenario.thrust_error_interval = {dt_e} s "
+            f"into a whole number of steps; e.g. output_dt = {dt_e / max(1, round(k))}"
+        )
+    return dt_e, n_int, int(round(k))
+
+
+def thrust_error_draws(cfg: Config, n_intervals: int | None = None) -> np.ndarray:
+    """Per-interval, per-axis thrust error e in [-b, b] (rows: intervals), from ``scenario.seed``.
+
+    Zero when ``scenario.thrust_error`` is off. Drawn with numpy's PCG64 so a
+    seed gives the same draws on every platform.
+    """
+    if n_intervals is None:
+        n_intervals = interval_layout(cfg)[1]
+    sc = cfg.scenario
+    if not sc.thrust_error:
+        return np.zeros((n_intervals, 3))
+    rng = np.random.Generator(np.random.PCG64(sc.seed))
+    return rng.uniform(-sc.thrust_error_bound, sc.thrust_error_bound, size=(n_intervals, 3))
+
+
+@functools.lru_cache(maxsize=64)
+def _integrator(law: str, cfg: Config, n_out: int) -> ca.Function:
+    f, _ = closed_loop_functions(law, cfg)
+    s = ca.SX.sym("s")
+    x = ca.SX.sym("x", STATE_SIZE)
+    p = ca.SX.sym("p", PARAM_SIZE)
+    t0 = ca.SX.sym("t0")
+    L = ca.SX.sym("L")
+    ode = L * f(t0 + L * s, x, p)
+    so = cfg.simulation
+    opts = {
+        "abstol": so.atol,
+        "reltol": so.rtol,
+        "max_num_steps": so.max_steps,
+        "print_stats": False,
+        "show_eval_warnings": False,
+    }
+    grid = np.linspace(0.0, 1.0, n_out + 1)[1:]
+    dae = {"t": s, "x": x, "p": ca.vertcat(p, t0, L), "ode": ode}
+    return ca.integrator("closed_loop", "cvodes", dae, 0.0, grid, opts)
+
+
+def _run_interval(F: ca.Function, x0: np.ndarray, param: np.ndarray, t0: float, L: float) -> np.ndarray:
+    res = F(x0=x0, p=np.concatenate([param, [t0, L]]))
+    return np.asarray(res["xf"])  # (STATE_SIZE, n_out)
+
+
+def _locate_touchdown(F1, xa, param, ta, L_guess, z_td):
+    """Newton on the interval length L so that r_z(ta + L) = z_td. Returns (L, x)."""
+    L = L_guess
+    x = None
+    for _ in range(50):
+        x = _run_interval(F1, xa, param, ta, L)[:, -1]
+        gz, vz = x[2] - z_td, x[5]
+        if vz == 0:
+            break
+        step = gz / vz
+        L = L - step
+        if abs(step) < TOUCHDOWN_TOL:
+            x = _run_interval(F1, xa, param, ta, L)[:, -1]
+            break
+    return L, x
+
+
+def simulate(law: str, cfg: Config | None = None) -> SimulationResult:
+    """Run one closed-loop flight of ``law`` under ``cfg`` with CVODES.
+
+    Stops at touchdown (r_z = ``simulation.touchdown_altitude``) or at t_f.
+    Same configuration (seed included), same result, bit for bit.
+    """
+    check_law(law)
+    cfg = cfg or Config()
+    wall0 = time.perf_counter()
+    dt_e, n_int, k = interval_layout(cfg)
+    sc = cfg.scenario
+    draws = thrust_error_draws(cfg, n_int)
+    amp = sc.perturbation_amplitude if sc.perturbation else 0.0
+    z_td = cfg.simulation.touchdown_altitude
+    F = _integrator(law, cfg, k)
+    F1 = _integrator(law, cfg, 1)
+    x = np.asarray(initial_state(law, cfg)).ravel()
+    ts, xs, ps = [0.0], [x], [np.concatenate([draws[0], [amp]])]
+    status, reason = "timeout", f"no touchdown before t_f = {sc.t_f} s"
+    try:
+        for i in range(n_int):
+            t0 = i * dt_e
+            L = min(dt_e, sc.t_f - t0)
+            param = np.concatenate([draws[i], [amp]])
+            X = _run_interval(F, x, param, t0, L)
+            if not np.all(np.isfinite(X)):
+                raise RuntimeError(f"non-finite state in [{t0:.3f}, {t0 + L:.3f}] s")
+            tk = t0 + L * np.arange(1, k + 1) / k
+            below = np.nonzero(X[2] <= z_td)[0]
+            if below.size:
+                j = below[0]
+                ta, xa = (tk[j - 1], X[:, j - 1]) if j > 0 else (t0, x)
+                zb = X[2, j]
+                L0 = (tk[j] - ta) * (xa[2] - z_td) / max(xa[2] - zb, 1e-300)
+                Lh, xh = _locate_touchdown(F1, xa, param, ta, L0, z_td)
+                for jj in range(j):
+                    ts.append(tk[jj])
+                    xs.append(X[:, jj])
+                    ps.append(param)
+                ts.append(ta + Lh)
+                xs.append(xh)
+                ps.append(param)
+                status, reason = "landed", ""
+                break
+            ts.extend(tk.tolist())
+            xs.extend(X.T)
+            ps.extend([param] * k)
+            x = X[:, -1]
+    except RuntimeError as exc:
+        status, reason = "failed", f"integration failed: {exc}".splitlines()[0]
+    traj = _trajectory(law, cfg, np.array(ts), np.array(xs), np.array(ps))
+    summary = summarize(law, cfg, traj, status, reason, time.perf_counter() - wall0)
+    return SimulationResult(summary=summary, trajectory=traj, config=cfg)
+
+
+def _trajectory(law: str, cfg: Config, t: np.ndarray, X: np.ndarray, P: np.ndarray) -> Trajectory:
+    _, diag = closed_loop_functions(law, cfg)
+    n = t.size
+    out = diag.map(n)(t[None, :], X.T, P.T)
+    names = diag.name_out()
+    diagnostics = {name: np.asarray(val).T for name, val in zip(names, out)}
+    return Trajectory(t=t, r=X[:, 0:3], v=X[:, 3:6], m=X[:, 6], a_lag=X[:, 7:10], diagnostics=diagnostics)
+
+
+def summarize(law: str, cfg: Config, traj: Trajectory, status: str, reason: str, wall: float) -> Summary:
+    """Terminal summary from a trajectory whose last row is the stop event."""
+    tm = terrain_model(cfg.terrain, cfg.barrier)
+    clearance = tm.clearance_np(traj.r)
+    q = np.max(np.abs(traj.r[:, :2]), axis=1)
+    over = q >= cfg.terrain.widths[0]
+    rf, vf = traj.r[-1], traj.v[-1]
+    thrust = traj.diagnostics.get("thrust")
+    return Summary(
+        law=law,
+        status=status,
+        reason=reason,
+        fuel_used_kg=float(cfg.vehicle.m0 - traj.m[-1]),
+        touchdown_time_s=float(traj.t[-1]) if status == "landed" else float("nan"),
+        final_position_m=tuple(float(x) for x in rf),
+        final_velocity_mps=tuple(float(x) for x in vf),
+        miss_distance_m=float(np.linalg.norm(rf)),
+        horizontal_miss_m=float(np.linalg.norm(rf[:2])),
+        min_terrain_clearance_m=float(np.min(clearance)),
+        min_step_clearance_m=float(np.min(clearance[over])) if np.any(over) else math.inf,
+        terrain_violated=bool(np.any(clearance < 0)),
+        peak_thrust_n=float(np.max(np.linalg.norm(thrust, axis=1))) if thrust is not None else float("nan"),
+        seed=cfg.scenario.seed,
+        perturbation=cfg.scenario.perturbation,
+        wall_time_s=float(wall),
+    )
