@@ -1,0 +1,76 @@
+"""Events read off a simulated trajectory: dominant divert manoeuvres (Definition 1) and the like.
+
+These functions only read the diagnostics that the guidance functions already
+computed on the output grid (no formula is evaluated again here).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .simulate import Trajectory
+
+__all__ = ["Manoeuvre", "divert_manoeuvres", "first_time", "crossing_times", "PAPER_NOMINAL_EVENTS"]
+
+AXES = "xyz"
+
+#: Event times of the paper's nominal MSS-OTALG run (Sec. 5.2), in seconds.
+PAPER_NOMINAL_EVENTS = {
+    "v_z turns negative": 4.0,
+    "divert 1 begins (A)": 40.2,
+    "x = -1000 m crossed / divert 1 ends (B)": 55.5,
+    "s2y reaches ~0": 17.3,
+    "s2x reaches ~0": 65.8,
+}
+
+
+@dataclass(frozen=True)
+class Manoeuvre:
+    """One dominant divert manoeuvre on one axis: [begin, end] in seconds (end = last sample if open)."""
+
+    axis: str
+    begin: float
+    end: float
+    peak_divert: float
+    """Largest |divert term| during the manoeuvre [m/s^2]."""
+
+
+def divert_manoeuvres(traj: Trajectory, min_divert: float = 0.05, min_duration: float = 0.5) -> list[Manoeuvre]:
+    """Dominant divert manoeuvres of Definition 1 (Sec. 4).
+
+    A manoeuvre on axis i begins when |divert_i| > |ZEM/ZEV term_i| and ends
+    when it falls below again. Intervals where the divert term is smaller than
+    ``min_divert`` [m/s^2] (both terms near zero, e.g. when the landing term
+    changes sign) or shorter than ``min_duration`` [s] are not counted.
+    Sorted by begin time.
+    """
+    div = np.abs(traj.divert)
+    zz = np.abs(traj.zem_zev)
+    dom = (div > zz) & (div > min_divert)
+    t = traj.t
+    out = []
+    for ax in range(3):
+        d = dom[:, ax].astype(int)
+        edges = np.diff(np.concatenate([[0], d, [0]]))
+        begins = np.nonzero(edges == 1)[0]
+        ends = np.nonzero(edges == -1)[0] - 1
+        for b, e in zip(begins, ends):
+            if t[e] - t[b] >= min_duration:
+                out.append(Manoeuvre(AXES[ax], float(t[b]), float(t[e]), float(div[b : e + 1, ax].max())))
+    return sorted(out, key=lambda m: m.begin)
+
+
+def first_time(t: np.ndarray, condition: np.ndarray) -> float:
+    """First time at which ``condition`` holds (NaN if never)."""
+    idx = np.nonzero(condition)[0]
+    return float(t[idx[0]]) if idx.size else float("nan")
+
+
+def crossing_times(t: np.ndarray, y: np.ndarray, level: float) -> np.ndarray:
+    """Times at which ``y`` crosses ``level`` (linear interpolation between samples)."""
+    s = np.sign(y - level)
+    idx = np.nonzero(s[:-1] * s[1:] < 0)[0]
+    frac = (level - y[idx]) / (y[idx + 1] - y[idx])
+    return t[idx] + frac * (t[idx + 1] - t[idx])
