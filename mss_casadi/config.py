@@ -144,12 +144,19 @@ class Vehicle(_Section):
     """First-order thruster lag time constant [s] (90 % of a step in 50 ms)."""
     dry_mass: float | None = None
     """Optional dry mass [kg]; the paper's lander has none (used by the convex reference)."""
+    lag: bool = True
+    """Apply the first-order thruster lag (off: the command acts at once)."""
+    clip: bool = True
+    """Clip the thrust norm at T_max (off: unlimited thrust, for analytic checks)."""
 
     _section = "vehicle"
 
     def __post_init__(self) -> None:
         for n in ("isp", "t_max", "m0", "tau"):
             object.__setattr__(self, n, _positive("vehicle", n, getattr(self, n)))
+        for n in ("lag", "clip"):
+            if not isinstance(getattr(self, n), bool):
+                raise ConfigError(f"vehicle.{n} = {getattr(self, n)!r} must be true or false")
         if self.dry_mass is not None:
             dm = _positive("vehicle", "dry_mass", self.dry_mass)
             if dm >= self.m0:
@@ -321,14 +328,17 @@ class MSSGains(_Section):
 class AugOSGGains(_Section):
     """Augmented optimal sliding guidance (reconstruction, notes section 3)."""
 
-    phi: float = 1.5
-    """Constant per-axis sliding gain Phi_OSG [m/s^2]."""
+    phi: float = 1.8
+    """Constant per-axis sliding gain Phi_OSG [m/s^2], >= 0. 1.8 brings every axis of s inside the
+    boundary layer at about 44 s on the nominal case (the paper: 44.6 s); tuned once, see the README."""
     eps: float = 0.1
-    """Saturation boundary-layer width [m/s]."""
+    """Saturation boundary-layer width [m/s], > 0."""
     c: float = 500.0
-    """Zhang et al. (2017) altitude-penalty weight c."""
-    d: float = 1.0
-    """Zhang et al. (2017) altitude-penalty length d [m] (u = d^2 / 3)."""
+    """Zhang et al. (2017) altitude-penalty weight c, >= 0 (the authors' MATLAB port uses 500; Zhang 30)."""
+    d: float = 30.0
+    """Zhang et al. (2017) altitude-penalty length d [m], > 0 (u = d^2 / 3). Zhang's 1 m makes the
+    penalty a near-rigid wall at the pad's vertical barrier (delta above the ground) that holds the lander
+    up until the last seconds; 30 m lets it pass that barrier without saturating the engine."""
 
     _section = "aug_osg"
 
@@ -396,7 +406,9 @@ class SimOptions(_Section):
     t_go_min: float = 0.01
     """Floor on t_go in every 1/t_go term [s] (notes item 8)."""
     rtol: float = 1e-10
-    atol: float = 1e-8
+    """CVODES relative tolerance (terminal summaries converge to ~1e-6 kg, 1e-9 m/s at the default)."""
+    atol: float = 1e-10
+    """CVODES absolute tolerance."""
     output_dt: float = 0.1
     """Spacing of the uniform output grid [s]; must divide the thrust-error interval or be a multiple of it."""
     max_steps: int = 100000

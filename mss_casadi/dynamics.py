@@ -4,8 +4,9 @@ State ``x = [r (3), v (3), m, a (3)]``: position, velocity, mass and the lagged
 thrust acceleration. Parameters ``p = [e (3), amp]``: the per-axis thrust
 error of the current hold interval and the perturbation amplitude.
 
-* Lag (Sec. 5.1): a-dot = (a_cmd - a) / tau.
-* Thrust (notes item 7): T = m a, norm clipped at T_max, then each axis scaled
+* Lag (Sec. 5.1): a-dot = (a_cmd - a) / tau (``vehicle.lag = false``: a = a_cmd).
+* Thrust (notes item 7): T = m a, norm clipped at T_max (unless ``vehicle.clip``
+  is false), then each axis scaled
   by (1 + e_i), e_i uniform in [-b, b] and held over an interval.
 * Perturbation (Sec. 5.3.2): a_p = amp * (T / m) * sin(omega t), taken of the
   applied thrust acceleration.
@@ -56,12 +57,14 @@ def closed_loop_expressions(law: str, cfg: Config, t, x, p) -> dict:
     r, v, m, a = x[0:3], x[3:6], x[6], x[7:10]
     err, amp = p[0:3], p[3]
     out = guidance_expressions(law, cfg, t, r, v, m)
-    thrust = clipped_thrust(a, m, cfg.vehicle.t_max) * (1.0 + err)
+    veh = cfg.vehicle
+    a_act = a if veh.lag else out["a_cmd"]
+    thrust = (clipped_thrust(a_act, m, veh.t_max) if veh.clip else m * a_act) * (1.0 + err)
     a_thrust = thrust / m
     a_p = amp * a_thrust * ca.sin(cfg.scenario.perturbation_omega * t)
     g = ca.DM(cfg.planet.gravity)
-    rdot, vdot, mdot = point_mass_rhs(r, v, m, thrust, g, cfg.vehicle.isp, cfg.planet.g_e, a_p)
-    adot = (out["a_cmd"] - a) / cfg.vehicle.tau
+    rdot, vdot, mdot = point_mass_rhs(r, v, m, thrust, g, veh.isp, cfg.planet.g_e, a_p)
+    adot = (out["a_cmd"] - a) / veh.tau if veh.lag else ca.DM.zeros(3)
     out.update(ode=ca.vertcat(rdot, vdot, mdot, adot), thrust=thrust, a_p=a_p)
     return out
 

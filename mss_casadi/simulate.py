@@ -164,20 +164,34 @@ def _run_interval(F: ca.Function, x0: np.ndarray, param: np.ndarray, t0: float, 
     return np.asarray(res["xf"])  # (STATE_SIZE, n_out)
 
 
-def _locate_touchdown(F1, xa, param, ta, L_guess, z_td):
-    """Newton on the interval length L so that r_z(ta + L) = z_td. Returns (L, x)."""
-    L = L_guess
-    x = None
-    for _ in range(50):
+def _locate_touchdown(F1, xa, param, ta, L_hi, z_td):
+    """Safeguarded Newton on the step length L in (0, L_hi] so that r_z(ta + L) = z_td.
+
+    r_z(ta) > z_td >= r_z(ta + L_hi); Newton steps use dr_z/dL = v_z and fall
+    back to bisection when they leave the bracket. Returns (L, x(ta + L)).
+    """
+    lo, hi = 0.0, L_hi
+    L = L_hi * 0.5
+    x_hi = _run_interval(F1, xa, param, ta, L_hi)[:, -1]
+    za, zb = xa[2] - z_td, x_hi[2] - z_td
+    if za - zb > 0:
+        L = min(max(L_hi * za / (za - zb), 0.0), L_hi)
+    x = x_hi
+    for _ in range(60):
         x = _run_interval(F1, xa, param, ta, L)[:, -1]
         gz, vz = x[2] - z_td, x[5]
-        if vz == 0:
-            break
-        step = gz / vz
-        L = L - step
-        if abs(step) < TOUCHDOWN_TOL:
+        if gz > 0:
+            lo = L
+        else:
+            hi = L
+        L_new = L - gz / vz if vz < 0 else 0.5 * (lo + hi)
+        if not lo < L_new <= hi:
+            L_new = 0.5 * (lo + hi)
+        if abs(L_new - L) < TOUCHDOWN_TOL or hi - lo < TOUCHDOWN_TOL:
+            L = L_new
             x = _run_interval(F1, xa, param, ta, L)[:, -1]
             break
+        L = L_new
     return L, x
 
 
@@ -213,9 +227,7 @@ def simulate(law: str, cfg: Config | None = None) -> SimulationResult:
             if below.size:
                 j = below[0]
                 ta, xa = (tk[j - 1], X[:, j - 1]) if j > 0 else (t0, x)
-                zb = X[2, j]
-                L0 = (tk[j] - ta) * (xa[2] - z_td) / max(xa[2] - zb, 1e-300)
-                Lh, xh = _locate_touchdown(F1, xa, param, ta, L0, z_td)
+                Lh, xh = _locate_touchdown(F1, xa, param, ta, tk[j] - ta, z_td)
                 for jj in range(j):
                     ts.append(tk[jj])
                     xs.append(X[:, jj])

@@ -1,0 +1,92 @@
+"""Bad input gets a ConfigError naming the value, the range and the fix; TOML round trip."""
+
+import math
+
+import pytest
+
+from mss_casadi import Config, ConfigError, load_config
+from mss_casadi.config import Barrier, MSSGains, Scenario, Terrain, Vehicle, config_to_toml
+
+
+@pytest.mark.parametrize(
+    "make, fragment",
+    [
+        (lambda: Terrain(heights=(1000.0, 500.0), widths=(600.0, 1000.0)), "strictly increasing"),
+        (lambda: Terrain(heights=(-5.0, 500.0), widths=(600.0, 1000.0)), "strictly increasing"),
+        (lambda: Terrain(heights=(500.0,), widths=(600.0, 1000.0)), "one width per height"),
+        (lambda: Barrier(lambdas=(20.0, 5.0)), "positive even integer"),
+        (lambda: Barrier(lambdas=(20.0, 6.5)), "positive even integer"),
+        (lambda: Barrier(lambdas=(-2.0, 6.0)), "positive even integer"),
+        (lambda: Barrier(l1=0.0), "> 0"),
+        (lambda: Barrier(l2=(1.0, -1.0, 1.0)), "> 0"),
+        (lambda: Barrier(delta=50.0), "must exceed d*"),
+        (lambda: Barrier(theta_top_deg=95.0), "(0, 90)"),
+        (lambda: Barrier(vertical_rule="nearest"), "choose one of"),
+        (lambda: Vehicle(isp=0.0), "> 0"),
+        (lambda: Vehicle(t_max=-1.0), "> 0"),
+        (lambda: Vehicle(m0=float("nan")), "finite"),
+        (lambda: Vehicle(tau=0.0), "> 0"),
+        (lambda: Scenario(t_f=0.0), "> 0"),
+        (lambda: Scenario(r0=(0.0, float("inf"), 10.0)), "finite"),
+        (lambda: Scenario(v0=(1.0, 2.0)), "exactly 3"),
+        (lambda: MSSGains(Lambda=1.0), "> 1"),
+        (lambda: MSSGains(eps=0.0), "> 0"),
+        (lambda: MSSGains(k1=-0.1), ">= 0"),
+        (lambda: MSSGains(k2=-0.1), ">= 0"),
+        (lambda: Config(scenario=Scenario(r0=(0.0, 0.0, -10.0))), "below the touchdown altitude"),
+        (lambda: Config(scenario=Scenario(r0=(1500.0, 0.0, 800.0))), "inside the terrain"),
+        (lambda: Config(barrier=Barrier(lambdas=(20.0,))), "one lambda per step"),
+    ],
+)
+def test_invalid_values_are_rejected_with_a_clear_message(make, fragment):
+    with pytest.raises(ConfigError) as exc:
+        make()
+    assert fragment in str(exc.value)
+
+
+def test_defaults_are_the_papers():
+    cfg = Config()
+    assert cfg.vehicle.isp == 225.0 and cfg.vehicle.t_max == 31000.0 and cfg.vehicle.m0 == 1905.0
+    assert cfg.terrain.heights == (500.0, 1000.0) and cfg.terrain.widths == (600.0, 1000.0)
+    assert cfg.barrier.lambdas == (20.0, 6.0)
+    # delta = 1.2 d* = 95.5 m (Sec. 5.1)
+    assert cfg.barrier.vertical_margin == pytest.approx(95.5, abs=0.05)
+    # a_pmax = 0.3 T_max / (m0 - 450) (notes item 4)
+    assert cfg.a_pmax == pytest.approx(0.3 * 31000 / 1455)
+
+
+def test_toml_round_trip(tmp_path):
+    cfg = Config().with_(scenario={"seed": 7, "perturbation": True}, mss={"k1": 1.0, "k2": 1.0})
+    path = tmp_path / "c.toml"
+    path.write_text(config_to_toml(cfg))
+    assert load_config(path) == cfg
+
+
+@pytest.mark.parametrize(
+    "text, fragment",
+    [
+        ("[scenario\nseed = 1", "not valid TOML"),
+        ("[scenario]\nsede = 1\n", "unknown key"),
+        ("[scenery]\nseed = 1\n", "unknown section"),
+        ("[vehicle]\nisp = 'high'\n", "not a number"),
+        ("[scenario]\nseed = -3\n", "non-negative integer"),
+        ("[mss]\neps = nan\n", "finite"),
+    ],
+)
+def test_malformed_toml_files(tmp_path, text, fragment):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as exc:
+        load_config(path)
+    assert fragment in str(exc.value)
+
+
+def test_unreadable_file():
+    with pytest.raises(ConfigError, match="cannot read"):
+        load_config("/nonexistent/dir/config.toml")
+
+
+def test_delta_default_tracks_d_star():
+    b = Barrier(l1=(1.0, 1.0, 2.0), l2=(9500.0, 9500.0, 4000.0))
+    assert b.vertical_margin == pytest.approx(1.2 * b.d_star[2])
+    assert math.isfinite(b.vertical_margin)
