@@ -1,0 +1,49 @@
+"""``mss-casadi compare``: MSS-OTALG, aug. OSG and OTALG from one initial state (the paper's Sec. 5.3).
+
+Prints the comparison table (with the paper's single-run values where it
+gives them) and the event times, and writes ``traj_vel[_aP].png/.pdf`` and
+``traj_vel[_aP]_table.md/.csv`` into the output folder.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from tqdm import tqdm
+
+from ..compare import COMPARE_LAWS, compare_laws, events_markdown, table_markdown, write_tables
+from .common import add_scenario_args, config_from_args, figures_dir, print_json
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("compare", help="the paper's comparison of MSS-OTALG, aug. OSG and OTALG", description=__doc__)
+    add_scenario_args(p)
+    p.add_argument("--osg-phi", type=float, metavar="PHI", help="aug. OSG sliding gain Phi_OSG [m/s^2]")
+    p.add_argument("--osg-c", type=float, metavar="C", help="aug. OSG Zhang penalty weight c")
+    p.add_argument("--osg-d", type=float, metavar="D", help="aug. OSG Zhang penalty length d [m]")
+    p.add_argument("--osg-eps", type=float, metavar="EPS", help="aug. OSG boundary-layer width [m/s]")
+    p.add_argument("--out", metavar="DIR", help="output folder for figures and tables (default figures/)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the tables")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    cfg = config_from_args(args)
+    osg = {k: getattr(args, f"osg_{k}") for k in ("phi", "c", "d", "eps") if getattr(args, f"osg_{k}") is not None}
+    if osg:
+        cfg = cfg.with_(aug_osg=osg)
+    out = figures_dir(args.out)
+    bar = lambda laws: tqdm(laws, desc="compare", unit="law", file=sys.stderr, leave=False)  # noqa: E731
+    comp = compare_laws(cfg, laws=COMPARE_LAWS, progress=bar)
+    from ..plotting.compare import save_comparison_figure  # matplotlib only when drawing
+
+    files = save_comparison_figure(comp, out) + write_tables(comp, out)
+    if args.json:
+        d = comp.to_dict()
+        d["files"] = [str(f) for f in files]
+        print_json(d)
+    else:
+        print(table_markdown(comp))
+        print(events_markdown(comp))
+        print("wrote " + ", ".join(str(f) for f in files))
+    return 0 if all(s.status != "failed" for s in comp.summaries.values()) else 1
