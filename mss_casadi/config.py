@@ -38,6 +38,7 @@ __all__ = [
     "NOMINAL_R0",
     "NOMINAL_V0",
     "VERTICAL_RULES",
+    "A_PMAX_RULES",
 ]
 
 #: Nominal initial state of Sec. 5.2.
@@ -46,6 +47,9 @@ NOMINAL_V0 = (-165.0, -26.91, 9.45)
 
 #: Vertical-barrier rules (formulation notes, item 5).
 VERTICAL_RULES = ("gated", "footprint")
+
+#: Rules for the default disturbance bound a_pmax of eq. (phi_i_FINAL) (notes item 4).
+A_PMAX_RULES = ("gravity", "thrust")
 
 
 # ---------------------------------------------------------------- validators
@@ -308,7 +312,10 @@ class MSSGains(_Section):
     eps: float = 0.1
     """Saturation boundary-layer width eps > 0 (replaces sgn)."""
     a_pmax: float | None = None
-    """Disturbance bound a_pmax [m/s^2]; default 0.3 T_max / (m0 - 450 kg) (notes item 4)."""
+    """Disturbance bound a_pmax [m/s^2]; when omitted it follows ``a_pmax_rule``."""
+    a_pmax_rule: str = "gravity"
+    """Default for a_pmax: "gravity" (|g|, the value whose nominal run reproduces the paper's event
+    times, see README) or "thrust" (0.3 T_max / (m0 - 450 kg), the authors' later code, notes item 4)."""
 
     _section = "mss"
 
@@ -322,6 +329,8 @@ class MSSGains(_Section):
         object.__setattr__(self, "eps", _positive("mss", "eps", self.eps))
         if self.a_pmax is not None:
             object.__setattr__(self, "a_pmax", _nonneg("mss", "a_pmax", self.a_pmax))
+        if self.a_pmax_rule not in A_PMAX_RULES:
+            raise ConfigError(f"mss.a_pmax_rule = {self.a_pmax_rule!r} is unknown; choose one of {list(A_PMAX_RULES)}")
 
 
 @dataclass(frozen=True)
@@ -457,9 +466,12 @@ class Config:
 
     @property
     def a_pmax(self) -> float:
-        """Disturbance bound of eq. (phi_i_FINAL): given, or 0.3 T_max / (m0 - 450 kg) (notes item 4)."""
+        """Disturbance bound of eq. (phi_i_FINAL): ``mss.a_pmax`` if given, else by ``mss.a_pmax_rule``:
+        |g| ("gravity") or 0.3 T_max / (m0 - 450 kg) ("thrust", notes item 4)."""
         if self.mss.a_pmax is not None:
             return self.mss.a_pmax
+        if self.mss.a_pmax_rule == "gravity":
+            return self.planet.g
         m_min = max(self.vehicle.m0 - 450.0, 1e-6)
         return 0.3 * self.vehicle.t_max / m_min
 

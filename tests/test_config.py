@@ -33,6 +33,8 @@ from mss_casadi.config import Barrier, MSSGains, Scenario, Terrain, Vehicle, con
         (lambda: MSSGains(eps=0.0), "> 0"),
         (lambda: MSSGains(k1=-0.1), ">= 0"),
         (lambda: MSSGains(k2=-0.1), ">= 0"),
+        (lambda: MSSGains(a_pmax_rule="wind"), "choose one of"),
+        (lambda: MSSGains(a_pmax=-1.0), ">= 0"),
         (lambda: Config(scenario=Scenario(r0=(0.0, 0.0, -10.0))), "below the touchdown altitude"),
         (lambda: Config(scenario=Scenario(r0=(1500.0, 0.0, 800.0))), "inside the terrain"),
         (lambda: Config(barrier=Barrier(lambdas=(20.0,))), "one lambda per step"),
@@ -51,8 +53,10 @@ def test_defaults_are_the_papers():
     assert cfg.barrier.lambdas == (20.0, 6.0)
     # delta = 1.2 d* = 95.5 m (Sec. 5.1)
     assert cfg.barrier.vertical_margin == pytest.approx(95.5, abs=0.05)
-    # a_pmax = 0.3 T_max / (m0 - 450) (notes item 4)
-    assert cfg.a_pmax == pytest.approx(0.3 * 31000 / 1455)
+    # a_pmax: |g| by default (README, deviations), 0.3 T_max / (m0 - 450) on request (notes item 4)
+    assert cfg.a_pmax == pytest.approx(3.7114)
+    assert cfg.with_(mss={"a_pmax_rule": "thrust"}).a_pmax == pytest.approx(0.3 * 31000 / 1455)
+    assert cfg.with_(mss={"a_pmax": 2.0}).a_pmax == 2.0
 
 
 def test_toml_round_trip(tmp_path):

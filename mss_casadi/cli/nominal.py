@@ -13,6 +13,11 @@ def add_parser(sub) -> None:
     add_scenario_args(p)
     p.add_argument("--out", metavar="DIR", default="figures", help="output folder for the figures (default figures/)")
     p.add_argument("--json", action="store_true", help="print the summary and event times as JSON")
+    p.add_argument(
+        "--compare-rules",
+        action="store_true",
+        help="also run every vertical-barrier rule and print the narrative's events side by side",
+    )
     p.set_defaults(func=run)
 
 
@@ -47,5 +52,30 @@ def run(args) -> int:
     print("\ndominant divert manoeuvres (Definition 1):")
     for m in study.manoeuvres:
         print(f"  axis {m.axis}: {m.begin:6.1f} s -> {m.end:6.1f} s, peak |divert| {m.peak_divert:.2f} m/s^2")
+    if args.compare_rules:
+        print("\n" + rule_comparison(cfg))
     print("\nwrote " + ", ".join(str(f) for f in files))
     return 0
+
+
+def rule_comparison(cfg) -> str:
+    """Events of the nominal run under each vertical-barrier rule, next to the paper's (notes item 5)."""
+    from ..config import VERTICAL_RULES
+    from ..nominal import event_table, nominal_study
+
+    tables = {rule: event_table(nominal_study(cfg.with_(barrier={"vertical_rule": rule}))) for rule in VERTICAL_RULES}
+    names = [e for e, _, _ in tables[VERTICAL_RULES[0]]]
+    for rule in VERTICAL_RULES[1:]:
+        names += [e for e, _, _ in tables[rule] if e not in names]
+    w = max(len(e) for e in names)
+    lines = [f"{'event [s]':<{w}}  " + "  ".join(f"{r:>9}" for r in VERTICAL_RULES) + "      paper"]
+    for e in names:
+        vals = []
+        paper = float("nan")
+        for rule in VERTICAL_RULES:
+            row = {k: (m, p) for k, m, p in tables[rule]}.get(e, (float("nan"), float("nan")))
+            vals.append(row[0])
+            paper = row[1] if not math.isnan(row[1]) else paper
+        ps = "-" if math.isnan(paper) else f"{paper:.1f}"
+        lines.append(f"{e:<{w}}  " + "  ".join(f"{v:9.1f}" for v in vals) + f"  {ps:>9}")
+    return "\n".join(lines)
