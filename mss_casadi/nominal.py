@@ -22,6 +22,8 @@ __all__ = ["NominalStudy", "nominal_study", "event_table"]
 class NominalStudy:
     result: SimulationResult
     manoeuvres: list[Manoeuvre]
+    labelled: list[Manoeuvre]
+    """The two strongest z manoeuvres, in time order: A-B and C-D of Fig. bigPlot."""
     events: dict[str, float]
     """Measured time of each event of :data:`~mss_casadi.analysis.PAPER_NOMINAL_EVENTS` (NaN if absent)."""
 
@@ -32,7 +34,7 @@ def nominal_study(cfg: Config | None = None, law: str = "mss-otalg") -> NominalS
     res = simulate(law, cfg)
     tr = res.trajectory
     man = divert_manoeuvres(tr)
-    z_man = [m for m in man if m.axis == "z"]
+    z_man = sorted(sorted((m for m in man if m.axis == "z"), key=lambda m: m.peak_divert)[-2:], key=lambda m: m.begin)
     eps = cfg.mss.eps
     xc = crossing_times(tr.t, tr.r[:, 0], -cfg.terrain.widths[-1])
     events = {
@@ -47,7 +49,7 @@ def nominal_study(cfg: Config | None = None, law: str = "mss-otalg") -> NominalS
     for k, m in enumerate(z_man[1:2], start=2):
         events[f"divert {k} begins (C)"] = m.begin
         events[f"divert {k} ends (D)"] = m.end
-    return NominalStudy(result=res, manoeuvres=man, events=events)
+    return NominalStudy(result=res, manoeuvres=man, labelled=z_man, events=events)
 
 
 def event_table(study: NominalStudy) -> list[tuple[str, float, float]]:

@@ -48,9 +48,8 @@ def plot_big(study: NominalStudy, path: str | Path) -> list[Path]:
         (gs[2, 1], tr.s2, "(g) $s_2$", "$s_2$ [m/s]"),
     ]
     letters = "ABCDEFGH"
-    z_man = [m for m in study.manoeuvres if m.axis == "z"]
     marks = []
-    for k, m in enumerate(z_man[:4]):
+    for k, m in enumerate(study.labelled):
         marks += [(m.begin, letters[2 * k]), (m.end, letters[2 * k + 1])]
     axes = []
     for spec, y, title, ylabel in panels:
@@ -80,7 +79,7 @@ def plot_big(study: NominalStudy, path: str | Path) -> list[Path]:
     ax2.plot(tr.r[:, 1], tr.r[:, 2], label="yz")
     ax2.set(title="(a') trajectory in the xz and yz planes", xlabel="x, y [m]", ylabel="z [m]")
     ax2.legend(fontsize=8)
-    fig.suptitle("Nominal MSS-OTALG run (paper Fig. bigPlot); A/B, C/D: begin/end of dominant z divert manoeuvres")
+    fig.suptitle("Nominal MSS-OTALG run (paper Fig. bigPlot); A/B, C/D: begin/end of the two strongest dominant z divert manoeuvres")
     fig.tight_layout()
     return save_figure(fig, path)
 
