@@ -1,0 +1,281 @@
+"""Tests of the lossless-convexification fuel-optimal reference (mss_casadi.lcvx)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from mss_casadi.barriers import terrain_height
+from mss_casadi.config import NOMINAL_R0, NOMINAL_V0, Planet, Terrain, Vehicle
+from mss_casadi.errors import ConfigError
+from mss_casadi.guidance import zem_zev_acceleration
+from mss_casadi.lcvx import (
+    TERRAIN_MODES,
+    LCVXProblem,
+    ap07_case,
+    convex_terrain_lines,
+    energy_optimal,
+    solve_reference,
+)
+
+M0 = 1905.0
+
+
+@pytest.fixture(scope="module")
+def ap07():
+    c = ap07_case()
+    prob = LCVXProblem(c["vehicle"], c["planet"], n_nodes=100, **c["options"])
+    return c, prob
+
+
+@pytest.fixture(scope="module")
+def ap07_free(ap07):
+    c, prob = ap07
+    return prob.solve_free_tf(c["r0"], c["v0"], c["m0"])
+
+
+@pytest.fixture(scope="module")
+def nominal50():
+    return {mode: LCVXProblem(Vehicle(), Planet(), n_nodes=50, terrain_mode=mode) for mode in TERRAIN_MODES}
+
+
+@pytest.fixture(scope="module")
+def nominal_none_100():
+    prob = LCVXProblem(Vehicle(), Planet(), n_nodes=100)
+    return prob, prob.solve(NOMINAL_R0, NOMINAL_V0, M0, 100.0)
+
+
+# ------------------------------------------------------------------ AP07
+def test_ap07_free_final_time(ap07_free):
+    res = ap07_free
+    assert res.status == "optimal", res.reason
+    # AP07 report about 400 kg at t_f in the high 70s. Our grid-converged value
+    # (N = 50 -> 100 moves it by 0.5 kg) is 398.6 kg; +-4 kg covers the
+    # different discretisation of AP07 and leaves the 1505 kg dry-mass limit
+    # (400 kg of fuel) as the upper edge.
+    assert 394.0 < res.fuel_used_kg <= 400.0 + 1e-6
+    assert 70.0 < res.tf_s < 85.0
+    assert res.tf_search["tf_min_s"] < res.tf_s
+    assert res.converged and res.fuel_change_kg < 1e-3
+    assert res.lossless_gap < 1e-6
+    assert res.thrust_bound_violation < 1e-3  # [N], both bounds, whole intervals
+    assert res.dynamics_residual < 1e-3
+    thrust = res.sigma * res.m[:-1]
+    c = ap07_case()
+    assert thrust.min() >= c["options"]["rho1"] - 1e-3
+    assert thrust.max() <= c["options"]["rho2"] + 1e-3
+    # glide slope at every node
+    tan_gs = math.tan(math.radians(4.0))
+    assert np.all(res.r[:, 2] >= tan_gs * np.hypot(res.r[:, 0], res.r[:, 1]) - 1e-6)
+
+
+def test_ap07_free_tf_is_minimum(ap07, ap07_free):
+    c, prob = ap07
+    for dt in (-1.0, 1.0):
+        other = prob.solve(c["r0"], c["v0"], c["m0"], ap07_free.tf_s + dt, verify=False)
+        if other.ok:
+            assert other.fuel_used_kg >= ap07_free.fuel_used_kg - 1e-3
+
+
+def test_min_feasible_tf_bisection(ap07):
+    c, prob = ap07
+    tmin = prob.min_feasible_tf(c["r0"], c["v0"], c["m0"], tol=0.05)
+    assert prob.solve(c["r0"], c["v0"], c["m0"], tmin, verify=False).ok
+    low = prob.solve(c["r0"], c["v0"], c["m0"], tmin - 0.5, verify=False)
+    assert low.status == "infeasible" and "infeasible" in low.reason
+
+
+# ------------------------------------------------------------ nominal case
+def test_problem_is_dpp_and_lossless(nominal_none_100):
+    prob, res = nominal_none_100
+    assert prob.problem.is_dpp()
+    assert res.status == "optimal"
+    assert res.lossless_gap < 1e-6
+    assert res.max_thrust_n <= 31000.0 + 1e-3
+    assert res.thrust_bound_violation < 1e-3
+    assert res.dynamics_residual < 1e-3
+    assert np.allclose(res.r[-1], 0.0, atol=1e-6) and np.allclose(res.v[-1], 0.0, atol=1e-6)
+
+
+def test_relinearisation_converges(nominal_none_100):
+    _, res = nominal_none_100
+    assert res.converged
+    assert res.fuel_change_kg < 1e-3
+    assert abs(res.fuel_history[-1] - res.fuel_history[-2]) < 1e-3
+    # pitfall of the notes: the single expansion about AP07's max-burn profile burns far more
+    assert res.fuel_history[0] - res.fuel_history[-1] > 50.0
+    assert res.iterations == len(res.fuel_history) >= 2
+
+
+def test_resolve_reuses_problem(nominal_none_100):
+    prob, res = nominal_none_100
+    again = prob.solve(NOMINAL_R0, NOMINAL_V0, M0, 100.0)
+    assert again.fuel_used_kg == pytest.approx(res.fuel_used_kg, abs=1e-6)
+    other = prob.solve(NOMINAL_R0, NOMINAL_V0, 1800.0, 100.0)
+    assert other.ok and other.m[0] == pytest.approx(1800.0)
+
+
+def test_grid_refinement_converges(nominal50, nominal_none_100):
+    f25 = LCVXProblem(Vehicle(), Planet(), n_nodes=25).solve(NOMINAL_R0, NOMINAL_V0, M0, 100.0, verify=False)
+    f50 = nominal50["none"].solve(NOMINAL_R0, NOMINAL_V0, M0, 100.0, verify=False)
+    f100 = nominal_none_100[1]
+    d1 = abs(f50.fuel_used_kg - f25.fuel_used_kg)
+    d2 = abs(f100.fuel_used_kg - f50.fuel_used_kg)
+    assert d2 < d1
+    assert d2 < 0.1  # kg
+
+
+def test_two_solvers_agree():
+    c = ap07_case()
+    fuels = {}
+    for solver in ("CLARABEL", "SCS"):
+        prob = LCVXProblem(c["vehicle"], c["planet"], n_nodes=50, solver=solver, **c["options"])
+        res = prob.solve(c["r0"], c["v0"], c["m0"], 78.0, verify=False)
+        assert res.status == "optimal", res.reason
+        fuels[solver] = res.fuel_used_kg
+    assert fuels["SCS"] == pytest.approx(fuels["CLARABEL"], rel=1e-3)
+
+
+def test_terrain_variants_ordering(nominal50):
+    res = {m: p.solve(NOMINAL_R0, NOMINAL_V0, M0, 100.0) for m, p in nominal50.items()}
+    for m, r in res.items():
+        assert r.status == "optimal", (m, r.reason)
+    tol = 1e-3  # kg: the re-linearisation tolerance
+    # none is a relaxation of both; exact (search started from the convex solution) is no worse than convex
+    assert res["none"].fuel_used_kg <= res["convex"].fuel_used_kg + tol
+    assert res["none"].fuel_used_kg <= res["exact"].fuel_used_kg + tol
+    assert res["exact"].fuel_used_kg <= res["convex"].fuel_used_kg + tol
+    assert res["convex"].min_terrain_clearance_m >= -1e-6
+    assert res["exact"].min_terrain_clearance_m >= -1e-6
+    assert len(res["exact"].switch_nodes) == 2
+
+
+def test_exact_terrain_active_case(nominal50):
+    # just above the top step, falling: the terrain-free optimum cuts the step corner
+    r0, v0, tf = (1100.0, 0.0, 1020.0), (-60.0, 0.0, -24.0), 60.0
+    free = nominal50["none"].solve(r0, v0, M0, tf)
+    exact = nominal50["exact"].solve(r0, v0, M0, tf)
+    qn = np.max(np.abs(free.r[:, :2]), axis=1)
+    assert np.min(free.r[:, 2] - terrain_height(qn, Terrain())) < -0.1
+    assert exact.status == "optimal", exact.reason
+    assert exact.min_terrain_clearance_m >= -1e-6
+    assert exact.fuel_used_kg > free.fuel_used_kg + 0.05
+    conv = nominal50["convex"].solve(r0, v0, M0, tf)
+    assert conv.status == "infeasible" and "convex terrain bound" in conv.reason
+
+
+def test_convex_terrain_lines_conservative():
+    for terrain in (Terrain(), Terrain(heights=(100.0, 900.0, 1000.0), widths=(500.0, 700.0, 2000.0))):
+        lines = convex_terrain_lines(terrain)
+        q = np.linspace(0.0, 3 * terrain.widths[-1], 20001)
+        f = np.max([s * q + b for s, b in lines], axis=0)
+        assert np.all(f >= terrain_height(q, terrain) - 1e-9)
+        assert f[0] <= 1e-12
+        for w, h in zip(terrain.widths, terrain.heights):
+            assert max(s * w + b for s, b in lines) >= h - 1e-9
+
+
+# ------------------------------------------------------------ energy optimum
+def _ogl_positions(r0, v0, tf, t_eval, g):
+    r, v, tg = ca.SX.sym("r", 3), ca.SX.sym("v", 3), ca.SX.sym("tg")
+    acc = ca.Function("a", [r, v, tg], [zem_zev_acceleration(r, v, ca.DM(g), tg)])
+
+    def rhs(t, x):
+        a = np.asarray(acc(x[:3], x[3:], tf - t)).ravel()
+        return np.concatenate([x[3:], a + g])
+
+    sol = solve_ivp(rhs, (0.0, t_eval[-1]), np.concatenate([r0, v0]), t_eval=t_eval,
+                    method="DOP853", rtol=1e-11, atol=1e-9)
+    assert sol.success
+    return sol.y[:3].T
+
+
+def test_energy_optimal_matches_zem_zev():
+    g = np.array(Planet().gravity)
+    r0, v0, tf = np.array(NOMINAL_R0), np.array(NOMINAL_V0), 100.0
+    errs = {}
+    for n in (50, 100):
+        e = energy_optimal(r0, v0, tf, n_nodes=n)
+        assert e.status == "optimal"
+        t = e.t[:-1]  # closed-loop OGL is singular at t_go = 0; the last node is the target anyway
+        errs[n] = np.max(np.abs(_ogl_positions(r0, v0, tf, t, g) - e.r[:-1]))
+    # The ZOH optimum converges to the linear-in-time OGL acceleration as O(dt^2):
+    # halving dt must divide the error by ~4, and at dt = 1 s it is below 0.1 m
+    # (4e-5 of the 2.5 km path).
+    assert 3.5 < errs[50] / errs[100] < 4.5
+    assert errs[100] < 0.1
+
+
+# ------------------------------------------------------------ infeasibility
+def test_infeasible_cases_return_status(nominal50):
+    short = nominal50["none"].solve(NOMINAL_R0, NOMINAL_V0, M0, 10.0)
+    assert short.status == "infeasible" and "t_f = 10" in short.reason
+    weak = LCVXProblem(Vehicle(t_max=5000.0), Planet(), n_nodes=25).solve(NOMINAL_R0, NOMINAL_V0, M0, 100.0)
+    assert weak.status == "infeasible" and "cannot hover" in weak.reason
+    gs = LCVXProblem(Vehicle(), Planet(), n_nodes=25, glide_slope_deg=4.0)
+    low = gs.solve((2000.0, 0.0, 50.0), (0.0, 0.0, 0.0), M0, 60.0)
+    assert low.status == "infeasible" and "glide slope" in low.reason
+    c = ap07_case()
+    ap = LCVXProblem(c["vehicle"], c["planet"], n_nodes=25, **c["options"]).solve(c["r0"], c["v0"], c["m0"], 120.0)
+    assert ap.status == "infeasible" and ap.reason
+    json.dumps(ap.to_dict())
+
+
+def test_result_to_dict_is_json(nominal_none_100):
+    _, res = nominal_none_100
+    d = res.to_dict()
+    text = json.dumps(d)
+    for key in ("status", "fuel_used_kg", "tf_s", "max_thrust_n", "lossless_gap", "iterations"):
+        assert key in d
+    assert json.loads(text)["status"] == "optimal"
+    assert len(json.loads(json.dumps(res.to_dict(arrays=True)))["r"]) == 101
+
+
+# ------------------------------------------------------------ bad input
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(rho1=40000.0),
+        dict(rho1=-1.0),
+        dict(n_nodes=0),
+        dict(n_nodes=-5),
+        dict(solver="NOT_A_SOLVER"),
+        dict(terrain_mode="bumpy"),
+        dict(rho2=float("nan")),
+        dict(glide_slope_deg=95.0),
+        dict(min_altitude=10.0),
+    ],
+)
+def test_bad_problem_options(kwargs):
+    with pytest.raises(ConfigError):
+        LCVXProblem(Vehicle(), Planet(), **kwargs)
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        (NOMINAL_R0, NOMINAL_V0, M0, 0.0),
+        (NOMINAL_R0, NOMINAL_V0, M0, -3.0),
+        (NOMINAL_R0, NOMINAL_V0, -1.0, 100.0),
+        (NOMINAL_R0, NOMINAL_V0, 0.0, 100.0),
+        ((float("nan"), 0.0, 1000.0), NOMINAL_V0, M0, 100.0),
+        (NOMINAL_R0, (0.0, float("inf"), 0.0), M0, 100.0),
+        (NOMINAL_R0, NOMINAL_V0, M0, float("nan")),
+        ((1.0, 2.0), NOMINAL_V0, M0, 100.0),
+    ],
+)
+def test_bad_solve_inputs(nominal50, args):
+    with pytest.raises(ConfigError):
+        nominal50["none"].solve(*args)
+
+
+def test_solve_reference_one_shot():
+    res = solve_reference(NOMINAL_R0, NOMINAL_V0, M0, 100.0, n_nodes=25)
+    assert res.status == "optimal" and res.iterations >= 2
+    with pytest.raises(ConfigError):
+        energy_optimal(NOMINAL_R0, NOMINAL_V0, -1.0)
