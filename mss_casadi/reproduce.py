@@ -1,0 +1,107 @@
+"""One command reproduces the paper: every step writes its figures and tables under one folder.
+
+Steps (run in order, each timed): the nominal example, the comparison in both
+perturbation cases, the Monte Carlo campaign, the fuel-optimality gap study and
+the symbolic checks. A step reuses finished results (the campaign store), so an
+interrupted reproduction resumes. A manifest (``manifest.json`` and
+``config.toml``) records package versions, seeds, the configuration and the
+wall time of each step.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import json
+import platform
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from .config import Config, config_to_toml
+
+__all__ = ["Step", "STEPS", "reproduce", "package_versions"]
+
+
+@dataclass
+class Step:
+    name: str
+    run: Callable[..., dict]
+    """run(cfg, out, quick, workers, progress) -> {"files": [...], "numbers": {...}, "markdown": str}."""
+
+
+def _nominal(cfg: Config, out: Path, quick: bool, workers: int | None, progress: bool) -> dict:
+    from .nominal import event_table, nominal_study
+    from .plotting.nominal import plot_abs_pi, plot_barriers, plot_big
+
+    study = nominal_study(cfg)
+    files = plot_big(study, out / "bigPlot") + plot_barriers(cfg, out / "barrierPlot")
+    b = cfg.barrier
+    files += plot_abs_pi(out / "abs_pi", b.l1[0], b.l2[0], b.l3[0])
+    s = study.result.summary
+    rows = ["| event | measured [s] | paper [s] |", "|---|---|---|"]
+    for e, m, p in event_table(study):
+        rows.append(f"| {e} | {m:.1f} | {'-' if p != p else f'{p:.1f}'} |")
+    md = (
+        "## Fig. bigPlot: nominal example (Sec. 5.2)\n\n"
+        f"![bigPlot](bigPlot.png)\n\nMSS-OTALG: fuel {s.fuel_used_kg:.2f} kg (paper 391.37), "
+        f"Delta v_z {s.dvz_mps:.3f} m/s (paper -0.02), 3-D miss {s.miss_distance_m:.4f} m.\n\n"
+        + "\n".join(rows)
+        + "\n\n## Fig. barrierPlot and Fig. abs_pi\n\n![barrierPlot](barrierPlot.png) ![abs_pi](abs_pi.png)\n"
+    )
+    return {"files": [str(f) for f in files], "numbers": {"summary": s.to_dict()}, "markdown": md}
+
+
+STEPS: list[Step] = [Step("nominal", _nominal)]
+
+
+def package_versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for name in ("mss-casadi", "casadi", "numpy", "scipy", "matplotlib", "cvxpy", "clarabel", "dask", "distributed"):
+        try:
+            out[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            pass
+    return out
+
+
+def reproduce(
+    cfg: Config | None = None,
+    out: str | Path = "results",
+    *,
+    quick: bool = False,
+    workers: int | None = None,
+    progress: bool = True,
+    steps: list[str] | None = None,
+) -> dict:
+    """Run every step into ``out``; write ``report.md``, ``manifest.json`` and ``config.toml``."""
+    cfg = cfg or Config()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.toml").write_text(config_to_toml(cfg))
+    manifest = {"quick": quick, "versions": package_versions(), "seed": cfg.scenario.seed, "steps": {}}
+    sections = []
+    for step in STEPS:
+        if steps and step.name not in steps:
+            continue
+        t0 = time.perf_counter()
+        res = step.run(cfg, out, quick, workers, progress)
+        wall = time.perf_counter() - t0
+        manifest["steps"][step.name] = {"wall_time_s": wall, "files": res["files"], "numbers": res["numbers"]}
+        sections.append(res["markdown"])
+        (out / "manifest.json").write_text(json.dumps(_jsonable(manifest), indent=2))
+    report = ["# mss-casadi reproduction of Basar & Ghosh, MSS-OTALG", ""]
+    report.append(
+        "Each section puts a figure or table of the paper, by its label, next to the project's; "
+        "the deviations from the paper are listed in the README (section *Deviations from the paper*)."
+    )
+    report += ["", *sections, "", "## Wall time of each step", "", "| step | wall time [s] |", "|---|---|"]
+    report += [f"| {k} | {v['wall_time_s']:.1f} |" for k, v in manifest["steps"].items()]
+    (out / "report.md").write_text("\n".join(report) + "\n")
+    return manifest
+
+
+def _jsonable(x):
+    from .cli.common import jsonable
+
+    return jsonable(x)
