@@ -52,7 +52,24 @@ def _nominal(cfg: Config, out: Path, quick: bool, workers: int | None, progress:
     return {"files": [str(f) for f in files], "numbers": {"summary": s.to_dict()}, "markdown": md}
 
 
-STEPS: list[Step] = [Step("nominal", _nominal)]
+def _compare(cfg: Config, out: Path, quick: bool, workers: int | None, progress: bool) -> dict:
+    from .compare import compare_laws, events_markdown, table_markdown, write_tables
+    from .plotting.compare import save_comparison_figure
+
+    files, numbers, md = [], {}, []
+    for pert, label in ((False, "traj_vel"), (True, "traj_vel_aP")):
+        comp = compare_laws(cfg, perturbation=pert)
+        files += [str(f) for f in save_comparison_figure(comp, out) + write_tables(comp, out)]
+        numbers[comp.stem] = comp.to_dict()
+        case = "a_p = 0" if not pert else "a_p != 0"
+        md.append(
+            f"## Fig. {label}: comparison, {case} (Sec. 5.3)\n\n![{label}]({comp.stem}.png)\n\n"
+            f"{table_markdown(comp)}\n\n{events_markdown(comp)}\n"
+        )
+    return {"files": files, "numbers": numbers, "markdown": "\n".join(md)}
+
+
+STEPS: list[Step] = [Step("nominal", _nominal), Step("compare", _compare)]
 
 
 def package_versions() -> dict[str, str]:
