@@ -1,0 +1,428 @@
+"""Campaign integrator: fixed-step RK4 on the same CasADi closed loop, compiled and batched.
+
+:func:`mss_casadi.simulate.simulate` (CVODES) is the reference integrator; this
+module trades its adaptivity for speed in Monte Carlo campaigns, using the very
+same model, ``f(t, x, p)`` of :func:`mss_casadi.dynamics.closed_loop_functions`:
+
+* The step ``h`` divides the output period (``simulation.output_dt``, which
+  divides the 0.1 s thrust-error hold interval), so every step sees one
+  thrust-error draw and the output grid is the one :func:`simulate` uses.
+* One output period (``n`` RK4 steps, ``f`` inlined) is one SX function,
+  mapped over a batch of runs (:meth:`casadi.Function.map`); each lane is
+  independent arithmetic, so a run gives the same bits in any batch, on any
+  executor. Finished lanes continue with step length 0 (state frozen).
+* The mapped function is turned into C by CasADi's code generator and compiled
+  once with the system C compiler into a shared library cached on disk
+  (``MSS_CASADI_CACHE``, default ``~/.cache/mss-casadi``); worker processes
+  load the cached library. Without a compiler (or with
+  ``MSS_CASADI_NO_COMPILE=1``) the same function runs in CasADi's virtual
+  machine, slower but with the same model.
+* Touchdown is detected on the output grid exactly as :func:`simulate` does;
+  the crossing is then located by replaying the last period step by step and a
+  Newton iteration on the length of the last RK4 step.
+* The terminal summary is :func:`mss_casadi.simulate.summarize` of the output
+  grid, the same function the reference uses.
+
+Step stability: the stiffest part of the loop is the thruster lag
+(-1/tau = -18 1/s) and, near touchdown, the ZEM/ZEV gains 6/t_go^2 and 4/t_go
+(t_go ~ 0.15 s at a typical touchdown, about 270 1/s^2 and 27 1/s); with
+h = 5 ms, h |lambda| stays below 0.5, well inside RK4's stability region
+(2.78 on the real axis). tests/test_fastsim.py checks the terminal summary
+against CVODES at tight tolerance for every law.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import math
+import os
+import shutil
+import subprocess
+import tempfile
+import threading
+import time
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import casadi as ca
+import numpy as np
+
+from .config import NOMINAL_R0, NOMINAL_V0, Config
+from .dynamics import PARAM_SIZE, STATE_SIZE, closed_loop_functions
+from .errors import ConfigError
+from .guidance import check_law, guidance_function
+from .simulate import (
+    TOUCHDOWN_TOL,
+    SimulationResult,
+    Summary,
+    Trajectory,
+    _trajectory,
+    interval_layout,
+    summarize,
+    thrust_error_draws,
+)
+
+__all__ = [
+    "DEFAULT_STEPS_PER_PERIOD",
+    "DEFAULT_BATCH",
+    "rk4_step_function",
+    "period_function",
+    "model_config",
+    "compile_function",
+    "compiled_available",
+    "integrator_compiled",
+    "simulate_fast",
+    "simulate_many",
+]
+
+#: RK4 steps per output period (0.1 s by default): h = 5 ms.
+DEFAULT_STEPS_PER_PERIOD = 20
+#: Runs integrated together by one mapped call.
+DEFAULT_BATCH = 32
+
+
+# ------------------------------------------------------------------ model
+def model_config(cfg: Config) -> Config:
+    """``cfg`` with the per-run scenario fields (r0, v0, seed, perturbation and thrust-error flags) reset.
+
+    Those fields enter the integrator only as numbers (initial state, thrust
+    draws, perturbation amplitude), so every run of a campaign shares one
+    compiled model: this is the cache key of the compiled functions.
+    """
+    return cfg.with_(
+        scenario={"r0": NOMINAL_R0, "v0": NOMINAL_V0, "seed": 0, "perturbation": False, "thrust_error": True}
+    )
+
+
+def rk4_step_function(law: str, cfg: Config) -> ca.Function:
+    """``step(t, x, p, h) -> x(t + h)``: one classical RK4 step of the closed loop ``f(t, x, p)``."""
+    f, _ = closed_loop_functions(law, cfg)
+    t = ca.SX.sym("t")
+    x = ca.SX.sym("x", STATE_SIZE)
+    p = ca.SX.sym("p", PARAM_SIZE)
+    h = ca.SX.sym("h")
+    k1 = f(t, x, p)
+    k2 = f(t + h / 2, x + h / 2 * k1, p)
+    k3 = f(t + h / 2, x + h / 2 * k2, p)
+    k4 = f(t + h, x + h * k3, p)
+    xn = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.Function("rk4_step", [t, x, p, h], [xn], ["t", "x", "p", "h"], ["xf"])
+
+
+def _thrust_function(law: str, cfg: Config) -> ca.Function:
+    _, diag = closed_loop_functions(law, cfg)
+    i = diag.name_out().index("thrust")
+    t = ca.SX.sym("t")
+    x = ca.SX.sym("x", STATE_SIZE)
+    p = ca.SX.sym("p", PARAM_SIZE)
+    return ca.Function("thrust", [t, x, p], [diag(t, x, p)[i]], ["t", "x", "p"], ["thrust"])
+
+
+def period_function(law: str, cfg: Config, n_steps: int) -> ca.Function:
+    """``F(t0, x, p, L) -> (x(t0 + L), thrust(t0 + L))``: ``n_steps`` RK4 steps of length L / n_steps.
+
+    The steps are inlined into one SX graph (time of step j: t0 + j L / n).
+    """
+    step = rk4_step_function(law, cfg)
+    thrust = _thrust_function(law, cfg)
+    t0 = ca.SX.sym("t0")
+    x0 = ca.SX.sym("x", STATE_SIZE)
+    p = ca.SX.sym("p", PARAM_SIZE)
+    L = ca.SX.sym("L")
+    h = L / n_steps
+    x = x0
+    for j in range(n_steps):
+        x = step(t0 + j * h, x, p, h)
+    t1 = t0 + L
+    return ca.Function("period", [t0, x0, p, L], [x, thrust(t1, x, p)], ["t0", "x", "p", "L"], ["xf", "thrust"])
+
+
+# ------------------------------------------------------------- compilation
+def _cache_dir() -> Path:
+    return Path(os.environ.get("MSS_CASADI_CACHE") or Path.home() / ".cache" / "mss-casadi")
+
+
+def _compiler() -> str | None:
+    if os.environ.get("MSS_CASADI_NO_COMPILE", "") not in ("", "0"):
+        return None
+    return shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+
+
+def compiled_available() -> bool:
+    """True when a C compiler is found (and compilation is not turned off)."""
+    return _compiler() is not None
+
+
+_CFLAGS = ("-O2", "-fPIC", "-shared", "-fno-fast-math", "-ffp-contract=off")
+
+
+def compile_function(fun: ca.Function) -> tuple[ca.Function, bool]:
+    """``(function, compiled)``: ``fun`` as a compiled shared library, or ``fun`` itself as fallback.
+
+    The C source from CasADi's code generator is hashed (with the compiler
+    flags and CasADi's version) to name the library in the cache folder, so a
+    library is compiled once per model and reused by every process. Contraction
+    into fused multiply-adds is off so that results do not depend on the CPU's
+    instruction set.
+    """
+    cc = _compiler()
+    if cc is None:
+        return fun, False
+    name = fun.name()
+    cg = ca.CodeGenerator(name + ".c", {"with_header": False})
+    cg.add(fun)
+    src = cg.dump()
+    key = hashlib.sha256((src + " ".join(_CFLAGS) + ca.__version__).encode()).hexdigest()[:20]
+    cache = _cache_dir()
+    lib = cache / f"{name}_{key}.so"
+    if not lib.exists():
+        try:
+            cache.mkdir(parents=True, exist_ok=True)
+            with tempfile.TemporaryDirectory(dir=cache) as tmp:
+                c_file = Path(tmp) / f"{name}.c"
+                c_file.write_text(src)
+                so_tmp = Path(tmp) / f"{name}.so"
+                subprocess.run([cc, *_CFLAGS, "-o", str(so_tmp), str(c_file), "-lm"], check=True, capture_output=True)
+                os.replace(so_tmp, lib)  # atomic: concurrent builders of the same key agree
+        except (OSError, subprocess.CalledProcessError) as exc:
+            detail = getattr(exc, "stderr", b"") or b""
+            warnings.warn(
+                f"compiling the campaign integrator failed ({exc}; {detail.decode(errors='replace')[:200]}); "
+                f"falling back to CasADi's virtual machine (slower, same model)",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+            return fun, False
+    return ca.external(name, str(lib)), True
+
+
+_BUILD_LOCK = threading.Lock()  # SX graph construction is not thread-safe (threaded Dask workers)
+
+
+@functools.lru_cache(maxsize=32)
+def _model_functions(law: str, mcfg: Config, n_steps: int):
+    """(period function, compiled or not; thrust function) of one model."""
+    F = period_function(law, mcfg, n_steps)
+    F = ca.Function(f"period_{law.replace('-', '_')}_{n_steps}", F.sx_in(), F.call(F.sx_in()), F.name_in(), F.name_out())
+    Fc, compiled = compile_function(F)
+    return Fc, compiled, _thrust_function(law, mcfg)
+
+
+def integrator_compiled(law: str, cfg: Config, steps_per_period: int = None) -> bool:
+    """True when the campaign integrator of ``law`` under ``cfg`` runs as compiled C code."""
+    with _BUILD_LOCK:
+        return _model_functions(law, model_config(cfg), steps_per_period or DEFAULT_STEPS_PER_PERIOD)[1]
+
+
+def _batch_functions(law: str, mcfg: Config, n_steps: int, batch: int):
+    """The period function mapped over ``batch`` lanes (a loop in CasADi's C++ core), itself, and thrust."""
+    with _BUILD_LOCK:
+        Fc, _, thrust = _model_functions(law, mcfg, n_steps)
+        return _mapped(Fc, batch), Fc, thrust
+
+
+@functools.lru_cache(maxsize=256)
+def _mapped(F: ca.Function, batch: int) -> ca.Function:
+    return F.map(batch, "serial")
+
+
+# ----------------------------------------------------------------- running
+def _layout(cfg: Config, steps_per_period: int):
+    dt_e, n_int, k = interval_layout(cfg)
+    if not isinstance(steps_per_period, int) or isinstance(steps_per_period, bool) or steps_per_period < 1:
+        raise ConfigError(
+            f"steps_per_period = {steps_per_period!r} must be a positive integer (RK4 steps per output period); "
+            f"e.g. {DEFAULT_STEPS_PER_PERIOD}"
+        )
+    return dt_e, n_int, k
+
+
+@dataclass
+class _Lane:
+    cfg: Config
+    draws: np.ndarray
+    amp: float
+    x0: np.ndarray
+
+
+def _lane(law: str, cfg: Config, mcfg: Config, n_int: int) -> _Lane:
+    sc = cfg.scenario
+    # dynamics.initial_state, with the guidance function of the shared model (cached once per campaign)
+    a0 = guidance_function(law, mcfg)(0.0, ca.DM(sc.r0), ca.DM(sc.v0), cfg.vehicle.m0)[0]
+    x0 = np.concatenate([sc.r0, sc.v0, [cfg.vehicle.m0], np.asarray(a0, dtype=float).ravel()])
+    return _Lane(
+        cfg=cfg,
+        draws=thrust_error_draws(cfg, n_int),
+        amp=sc.perturbation_amplitude if sc.perturbation else 0.0,
+        x0=x0,
+    )
+
+
+def _locate_touchdown(F, xa, param, ta, L_hi, z_td):
+    """Safeguarded Newton on the period length L in (0, L_hi] so that r_z(ta + L) = z_td.
+
+    ``F`` is the single-run period function (its RK4 step is L / n). As in
+    :func:`mss_casadi.simulate.simulate`: Newton steps use dr_z/dL = v_z and
+    fall back to bisection when they leave the bracket. Returns (t, x).
+    """
+
+    def run(L):
+        return np.asarray(F(ta, xa, param, L)[0], dtype=float).ravel()
+
+    lo, hi = 0.0, L_hi
+    za, zb = xa[2] - z_td, run(L_hi)[2] - z_td
+    L = min(max(L_hi * za / (za - zb), 0.0), L_hi) if za - zb > 0 else 0.5 * L_hi
+    x = run(L)
+    for _ in range(60):
+        gz, vz = x[2] - z_td, x[5]
+        if gz > 0:
+            lo = L
+        else:
+            hi = L
+        L_new = L - gz / vz if vz < 0 else 0.5 * (lo + hi)
+        if not lo < L_new <= hi:
+            L_new = 0.5 * (lo + hi)
+        done = abs(L_new - L) < TOUCHDOWN_TOL or hi - lo < TOUCHDOWN_TOL
+        L = L_new
+        x = run(L)
+        if done:
+            break
+    return ta + L, x
+
+
+def _run_batch(law: str, lanes: Sequence[_Lane], mcfg: Config, n_steps: int, batch: int) -> list[tuple]:
+    """Integrate up to ``batch`` lanes together. Returns per lane (t, X, thrust, status, reason)."""
+    dt_e, n_int, k = interval_layout(mcfg)
+    t_f = mcfg.scenario.t_f
+    z_td = mcfg.simulation.touchdown_altitude
+    Fb, F1, thrust_fn = _batch_functions(law, mcfg, n_steps, batch)
+    n = len(lanes)
+    n_out = n_int * k
+    X = np.zeros((STATE_SIZE, batch))
+    P = np.zeros((PARAM_SIZE, batch))
+    for j, ln in enumerate(lanes):
+        X[:, j] = ln.x0
+        P[3, j] = ln.amp
+    buf = np.full((n_out + 1, STATE_SIZE, n), np.nan)
+    tbuf = np.full((n_out + 1, 3, n), np.nan)
+    buf[0] = X[:, :n]
+    for j, ln in enumerate(lanes):
+        p0 = np.concatenate([ln.draws[0], [ln.amp]])
+        tbuf[0, :, j] = np.asarray(thrust_fn(0.0, ln.x0, p0)).ravel()
+    active = np.zeros(batch, dtype=bool)
+    active[:n] = True
+    end = np.full(n, n_out, dtype=int)  # index of the last grid row of each lane
+    status = ["timeout"] * n
+    reason = [f"no touchdown before t_f = {t_f} s"] * n
+    touch: dict[int, tuple[float, np.ndarray, np.ndarray]] = {}
+    draws = np.stack([ln.draws for ln in lanes], axis=2) if n else np.zeros((n_int, 3, 0))  # (n_int, 3, n)
+    for q in range(n_out):
+        i = q // k
+        t0_int = i * dt_e
+        L_int = min(dt_e, t_f - t0_int)
+        Lq = L_int / k
+        t0 = t0_int + (q - i * k) * Lq
+        P[0:3, :n] = draws[i]
+        Lvec = np.where(active, Lq, 0.0)
+        Xn, Tn = Fb(np.full((1, batch), t0), X, P, Lvec[None, :])
+        Xn = np.asarray(Xn)
+        Tn = np.asarray(Tn)
+        finite = np.all(np.isfinite(Xn), axis=0)
+        for j in np.nonzero(active[:n] & ~finite)[0]:
+            status[j] = "failed"
+            reason[j] = f"integration failed: non-finite state in [{t0:.3f}, {t0 + Lq:.3f}] s"
+            end[j] = q
+            active[j] = False
+        hit = active[:n] & (Xn[2, :n] <= z_td)
+        for j in np.nonzero(hit)[0]:
+            param = P[:, j].copy()
+            t_td, x_td = _locate_touchdown(F1, X[:, j].copy(), param, t0, Lq, z_td)
+            touch[j] = (t_td, x_td, np.asarray(thrust_fn(t_td, x_td, param)).ravel())
+            status[j], reason[j] = "landed", ""
+            end[j] = q
+            active[j] = False
+        X = np.where(active[None, :], Xn, X)
+        buf[q + 1] = X[:, :n]
+        tbuf[q + 1] = Tn[:, :n]
+        if not active.any():
+            break
+    tgrid = np.zeros(n_out + 1)  # row q is the end of period q - 1
+    for q in range(1, n_out + 1):
+        i = (q - 1) // k
+        r = q - i * k
+        tgrid[q] = i * dt_e + r * min(dt_e, t_f - i * dt_e) / k
+    out = []
+    for j in range(n):
+        e = end[j]
+        if status[j] == "timeout":
+            t = tgrid[: n_out + 1]
+            Xs = buf[: n_out + 1, :, j]
+            Ts = tbuf[: n_out + 1, :, j]
+        else:
+            t = tgrid[: e + 1].copy()
+            Xs = buf[: e + 1, :, j].copy()
+            Ts = tbuf[: e + 1, :, j].copy()
+            if status[j] == "landed":
+                t_td, x_td, th = touch[j]
+                t = np.append(t, t_td)
+                Xs = np.vstack([Xs, x_td])
+                Ts = np.vstack([Ts, th])
+        out.append((t, Xs, Ts, status[j], reason[j]))
+    return out
+
+
+def simulate_many(
+    law: str,
+    cfgs: Sequence[Config],
+    *,
+    steps_per_period: int = DEFAULT_STEPS_PER_PERIOD,
+    batch: int = DEFAULT_BATCH,
+) -> list[Summary]:
+    """Terminal summaries of many runs of ``law``, integrated in batches by the compiled RK4 scheme.
+
+    The configurations may differ in their per-run scenario fields (r0, v0,
+    seed, perturbation, thrust error); runs that differ in anything else are
+    grouped by model. A run's summary does not depend on the other runs in
+    the call. ``wall_time_s`` is the run's share of its batch's wall time.
+    """
+    check_law(law)
+    if not isinstance(batch, int) or isinstance(batch, bool) or batch < 1:
+        raise ConfigError(f"batch = {batch!r} must be a positive integer; e.g. {DEFAULT_BATCH}")
+    cfgs = list(cfgs)
+    results: list[Summary | None] = [None] * len(cfgs)
+    groups: dict[Config, list[int]] = {}
+    for idx, c in enumerate(cfgs):
+        groups.setdefault(model_config(c), []).append(idx)
+    for mcfg, idxs in groups.items():
+        _, n_int, _ = _layout(mcfg, steps_per_period)
+        for s in range(0, len(idxs), batch):
+            chunk = idxs[s : s + batch]
+            wall0 = time.perf_counter()
+            lanes = [_lane(law, cfgs[i], mcfg, n_int) for i in chunk]
+            runs = _run_batch(law, lanes, mcfg, steps_per_period, len(lanes))
+            share = (time.perf_counter() - wall0) / len(chunk)
+            for i, (t, Xs, Ts, st, rs) in zip(chunk, runs):
+                traj = Trajectory(
+                    t=t, r=Xs[:, 0:3], v=Xs[:, 3:6], m=Xs[:, 6], a_lag=Xs[:, 7:10], diagnostics={"thrust": Ts}
+                )
+                results[i] = summarize(law, cfgs[i], traj, st, rs, share)
+    return results  # type: ignore[return-value]
+
+
+def simulate_fast(law: str, cfg: Config | None = None, *, steps_per_period: int = DEFAULT_STEPS_PER_PERIOD) -> SimulationResult:
+    """One run with the campaign integrator, with the full trajectory and diagnostics (like :func:`simulate`)."""
+    check_law(law)
+    cfg = cfg or Config()
+    wall0 = time.perf_counter()
+    mcfg = model_config(cfg)
+    _, n_int, k = _layout(mcfg, steps_per_period)
+    ln = _lane(law, cfg, mcfg, n_int)
+    (t, Xs, _, st, rs), = _run_batch(law, [ln], mcfg, steps_per_period, 1)
+    P = np.column_stack([ln.draws[np.minimum(np.maximum(np.arange(t.size) - 1, 0) // k, n_int - 1)], np.full(t.size, ln.amp)])
+    traj = _trajectory(law, cfg, t, Xs, P)
+    summary = summarize(law, cfg, traj, st, rs, time.perf_counter() - wall0)
+    return SimulationResult(summary=summary, trajectory=traj, config=cfg)
+

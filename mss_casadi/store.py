@@ -1,0 +1,251 @@
+"""Embedded SQLite store of a Monte Carlo campaign: one row per run, written as runs finish.
+
+The file holds exactly one campaign, named by the hash of its configuration
+(:attr:`mss_casadi.campaign.CampaignConfig.campaign_id`); opening it with a
+different configuration is a :class:`~mss_casadi.errors.ConfigError` that
+names the settings that differ. The database runs in WAL mode and every
+finished task is committed at once, so a Ctrl-C, a killed worker or a killed
+process loses no finished run; :meth:`RunStore.done_keys` tells a resumed
+campaign what is already there.
+
+Floats are stored as SQLite REALs (IEEE doubles, exact round trip); NaN is
+stored as NULL and read back as NaN.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sqlite3
+import time
+from pathlib import Path
+from typing import Sequence
+
+from .errors import ConfigError
+
+__all__ = ["RunStore", "RUN_COLUMNS", "SCHEMA_VERSION"]
+
+SCHEMA_VERSION = 1
+
+#: (column, SQL type) of the runs table, in order.
+RUN_COLUMNS = (
+    ("campaign_id", "TEXT NOT NULL"),
+    ("law", "TEXT NOT NULL"),
+    ("case_name", "TEXT NOT NULL"),
+    ("idx", "INTEGER NOT NULL"),
+    ("seed", "INTEGER NOT NULL"),
+    ("x0", "REAL"),
+    ("y0", "REAL"),
+    ("z0", "REAL"),
+    ("vx0", "REAL"),
+    ("vy0", "REAL"),
+    ("vz0", "REAL"),
+    ("status", "TEXT NOT NULL"),
+    ("reason", "TEXT NOT NULL"),
+    ("fuel_used_kg", "REAL"),
+    ("touchdown_time_s", "REAL"),
+    ("xf", "REAL"),
+    ("yf", "REAL"),
+    ("zf", "REAL"),
+    ("vxf", "REAL"),
+    ("vyf", "REAL"),
+    ("vzf", "REAL"),
+    ("miss_distance_m", "REAL"),
+    ("horizontal_miss_m", "REAL"),
+    ("min_terrain_clearance_m", "REAL"),
+    ("min_step_clearance_m", "REAL"),
+    ("terrain_violated", "INTEGER NOT NULL"),
+    ("peak_thrust_n", "REAL"),
+    ("wall_time_s", "REAL"),
+)
+_NAMES = tuple(c for c, _ in RUN_COLUMNS)
+_SCALARS = (
+    "fuel_used_kg",
+    "touchdown_time_s",
+    "miss_distance_m",
+    "horizontal_miss_m",
+    "min_terrain_clearance_m",
+    "min_step_clearance_m",
+    "peak_thrust_n",
+    "wall_time_s",
+)
+
+
+def _real(x) -> float:
+    return math.nan if x is None else float(x)
+
+
+def _flatten(row: dict) -> tuple:
+    r0, v0 = row["r0"], row["v0"]
+    rf, vf = row["final_position_m"], row["final_velocity_mps"]
+    flat = {
+        "campaign_id": row["campaign_id"],
+        "law": row["law"],
+        "case_name": row["case"],
+        "idx": int(row["idx"]),
+        "seed": int(row["seed"]),
+        "x0": r0[0], "y0": r0[1], "z0": r0[2],
+        "vx0": v0[0], "vy0": v0[1], "vz0": v0[2],
+        "status": row["status"],
+        "reason": row["reason"] or "",
+        "xf": rf[0], "yf": rf[1], "zf": rf[2],
+        "vxf": vf[0], "vyf": vf[1], "vzf": vf[2],
+        "terrain_violated": int(bool(row["terrain_violated"])),
+    }  # fmt: skip
+    for k in _SCALARS:
+        flat[k] = float(row[k])
+    return tuple(flat[c] for c in _NAMES)
+
+
+def _unflatten(rec: Sequence) -> dict:
+    d = dict(zip(_NAMES, rec))
+    row = {
+        "campaign_id": d["campaign_id"],
+        "law": d["law"],
+        "case": d["case_name"],
+        "idx": int(d["idx"]),
+        "seed": int(d["seed"]),
+        "r0": [_real(d["x0"]), _real(d["y0"]), _real(d["z0"])],
+        "v0": [_real(d["vx0"]), _real(d["vy0"]), _real(d["vz0"])],
+        "status": d["status"],
+        "reason": d["reason"],
+        "final_position_m": [_real(d["xf"]), _real(d["yf"]), _real(d["zf"])],
+        "final_velocity_mps": [_real(d["vxf"]), _real(d["vyf"]), _real(d["vzf"])],
+        "terrain_violated": bool(d["terrain_violated"]),
+    }
+    for k in _SCALARS:
+        row[k] = _real(d[k])
+    return row
+
+
+class RunStore:
+    """The SQLite file of one campaign (``path`` None: an in-memory database).
+
+    ``campaign`` is a :class:`~mss_casadi.campaign.CampaignConfig` (anything
+    with ``campaign_id`` and ``identity()``).
+    """
+
+    def __init__(self, path: str | Path | None, campaign):
+        self.path = Path(path) if path else None
+        self.campaign_id = campaign.campaign_id
+        identity = campaign.identity()
+        if self.path is not None:
+            try:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise ConfigError(
+                    f"cannot create the folder of store {str(self.path)!r}: {exc.strerror}; choose another --store"
+                ) from None
+        target = str(self.path) if self.path else ":memory:"
+        try:
+            self.db = sqlite3.connect(target, timeout=30.0)
+            self.db.execute("PRAGMA journal_mode=WAL")
+            self.db.execute("PRAGMA synchronous=NORMAL")  # WAL + NORMAL: durable against process crashes
+            self._create()
+        except sqlite3.DatabaseError as exc:
+            raise ConfigError(
+                f"store {target!r} is not a usable SQLite database ({exc}); give another --store path"
+            ) from None
+        self._claim(identity)
+
+    def _create(self) -> None:
+        cols = ", ".join(f"{c} {t}" for c, t in RUN_COLUMNS)
+        with self.db:
+            self.db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)")
+            self.db.execute(
+                f"CREATE TABLE IF NOT EXISTS runs ({cols}, PRIMARY KEY (campaign_id, law, case_name, idx))"
+            )
+            self.db.execute(
+                "CREATE TABLE IF NOT EXISTS rejected_draws (campaign_id TEXT NOT NULL, draw INTEGER NOT NULL, "
+                "x0 REAL, y0 REAL, z0 REAL, vx0 REAL, vy0 REAL, vz0 REAL, reason TEXT NOT NULL, "
+                "PRIMARY KEY (campaign_id, draw))"
+            )
+
+    def _meta(self) -> dict:
+        return dict(self.db.execute("SELECT key, value FROM meta").fetchall())
+
+    def _claim(self, identity: dict) -> None:
+        meta = self._meta()
+        if "campaign_id" not in meta:
+            with self.db:
+                self.db.executemany(
+                    "INSERT INTO meta (key, value) VALUES (?, ?)",
+                    [
+                        ("campaign_id", self.campaign_id),
+                        ("identity", json.dumps(identity, sort_keys=True)),
+                        ("schema_version", str(SCHEMA_VERSION)),
+                        ("created", time.strftime("%Y-%m-%dT%H:%M:%S%z")),
+                    ],
+                )
+            return
+        if meta["campaign_id"] != self.campaign_id:
+            old = json.loads(meta.get("identity", "{}"))
+            diff = sorted(k for k in set(old) | set(identity) if old.get(k) != identity.get(k))
+            shown = ", ".join(
+                f"{k}: stored {old.get(k)!r} vs now {identity.get(k)!r}" for k in diff if k != "config"
+            )
+            if "config" in diff:
+                shown += (", " if shown else "") + "the model/scenario configuration differs"
+            raise ConfigError(
+                f"store {str(self.path)!r} belongs to campaign {meta['campaign_id']} but this configuration is "
+                f"campaign {self.campaign_id} ({shown}); give another --store file, or the stored campaign's settings "
+                f"to resume it"
+            )
+
+    # --------------------------------------------------------------- access
+    def done_keys(self) -> set[tuple[str, str, int]]:
+        """(law, case, index) of every stored run."""
+        cur = self.db.execute("SELECT law, case_name, idx FROM runs WHERE campaign_id = ?", (self.campaign_id,))
+        return {(law, case, int(i)) for law, case, i in cur}
+
+    def add_rows(self, rows: Sequence[dict]) -> None:
+        """Insert finished runs and commit at once."""
+        recs = [_flatten(r) for r in rows]
+        for r in rows:
+            if r["campaign_id"] != self.campaign_id:
+                raise ValueError(f"row of campaign {r['campaign_id']} offered to store of {self.campaign_id}")
+        marks = ", ".join("?" for _ in _NAMES)
+        with self.db:
+            self.db.executemany(f"INSERT OR REPLACE INTO runs ({', '.join(_NAMES)}) VALUES ({marks})", recs)
+
+    def record_rejections(self, rejected) -> None:
+        """Store the rejected initial-state draws (:class:`~mss_casadi.campaign.Rejection`)."""
+        with self.db:
+            self.db.executemany(
+                "INSERT OR IGNORE INTO rejected_draws VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                [(self.campaign_id, r.draw, *r.r0, *r.v0, r.reason) for r in rejected],
+            )
+
+    def rejections(self) -> list[dict]:
+        cur = self.db.execute(
+            "SELECT draw, x0, y0, z0, vx0, vy0, vz0, reason FROM rejected_draws WHERE campaign_id = ? ORDER BY draw",
+            (self.campaign_id,),
+        )
+        return [{"draw": d, "r0": [x, y, z], "v0": [a, b, c], "reason": why} for d, x, y, z, a, b, c, why in cur]
+
+    def rows(self, laws: Sequence[str] | None = None, cases: Sequence[str] | None = None, n: int | None = None) -> list[dict]:
+        """Stored rows, optionally restricted, ordered by case, law (in the given orders) and index."""
+        cur = self.db.execute(f"SELECT {', '.join(_NAMES)} FROM runs WHERE campaign_id = ?", (self.campaign_id,))
+        rows = [_unflatten(rec) for rec in cur]
+        if laws is not None:
+            rows = [r for r in rows if r["law"] in laws]
+        if cases is not None:
+            rows = [r for r in rows if r["case"] in cases]
+        if n is not None:
+            rows = [r for r in rows if r["idx"] < n]
+        law_order = {x: i for i, x in enumerate(laws or sorted({r["law"] for r in rows}))}
+        case_order = {x: i for i, x in enumerate(cases or sorted({r["case"] for r in rows}))}
+        rows.sort(key=lambda r: (case_order[r["case"]], law_order[r["law"]], r["idx"]))
+        return rows
+
+    def count(self) -> int:
+        return int(self.db.execute("SELECT COUNT(*) FROM runs WHERE campaign_id = ?", (self.campaign_id,)).fetchone()[0])
+
+    def close(self) -> None:
+        self.db.close()
+
+    def __enter__(self) -> "RunStore":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
