@@ -1206,6 +1206,11 @@ def _fmt(x) -> str:
     return str(x)
 
 
+def _cell(text: str) -> str:
+    """Escape the table separator in a Markdown table cell."""
+    return text.replace("|", "\\|")
+
+
 def markdown_report(results: list[CheckResult], evaluation: PFTSEvaluation | None = None, figures: list[str] = ()) -> str:
     """The checks and the PFTS findings as a Markdown document (text only; the caller writes it)."""
     lines = ["# Symbolic checks of the paper's stability derivations", ""]
@@ -1224,7 +1229,7 @@ def markdown_report(results: list[CheckResult], evaluation: PFTSEvaluation | Non
         flag = "" if r.as_expected else " **(unexpected)**"
         lines.append(
             f"| `{r.name}` | ({r.equation}) | {r.kind} | {'holds' if r.expected else 'fails'} | {res}{flag} | "
-            f"{r.max_residual:.2e} | {r.conditions} |"
+            f"{r.max_residual:.2e} | {_cell(r.conditions)} |"
         )
     notes = [r for r in results if any(k.startswith(("residual_is", "fraction", "max_rel", "worst", "p_max", "d_star")) for k in r.details)]
     if notes:
