@@ -69,7 +69,34 @@ def _compare(cfg: Config, out: Path, quick: bool, workers: int | None, progress:
     return {"files": files, "numbers": numbers, "markdown": "\n".join(md)}
 
 
-STEPS: list[Step] = [Step("nominal", _nominal), Step("compare", _compare)]
+def _checks(cfg: Config, out: Path, quick: bool, workers: int | None, progress: bool) -> dict:
+    from .checks import evaluate_pfts, markdown_report, run_checks
+    from .plotting.checks import write_check_figures
+
+    results = run_checks(cfg, samples=500 if quick else 2000)
+    ev = evaluate_pfts(cfg, n_states=2 if quick else 6, progress=progress)
+    figs = write_check_figures(results, ev, out)
+    text = markdown_report(results, ev, [p.name for p in figs if p.suffix == ".png"])
+    (out / "checks.md").write_text(text, encoding="utf-8")
+    unexpected = [r.name for r in results if not r.as_expected]
+    rows = ["| check | equation | holds | expected | max rel. residual |", "|---|---|---|---|---|"]
+    rows += [
+        f"| {r.name} | ({r.equation}) | {'yes' if r.passed else 'no'} | {'yes' if r.expected else 'no'} | {r.max_residual:.1e} |"
+        for r in results
+    ]
+    md = (
+        "## Symbolic checks of Theorems 1-3, Proposition 1 and Remark 1\n\n"
+        f"Full report with the PFTS findings along simulated flights: [checks.md](checks.md). "
+        f"Checks whose result differs from the expected one: {unexpected or 'none'}.\n\n" + "\n".join(rows) + "\n"
+    )
+    return {
+        "files": [str(f) for f in figs] + [str(out / "checks.md")],
+        "numbers": {"checks": [r.to_dict() for r in results], "unexpected": unexpected},
+        "markdown": md,
+    }
+
+
+STEPS: list[Step] = [Step("nominal", _nominal), Step("compare", _compare), Step("checks", _checks)]
 
 
 def package_versions() -> dict[str, str]:
@@ -95,27 +122,48 @@ def reproduce(
     cfg = cfg or Config()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "config.toml").write_text(config_to_toml(cfg))
+    toml = config_to_toml(cfg)
+    (out / "config.toml").write_text(toml)
     manifest = {"quick": quick, "versions": package_versions(), "seed": cfg.scenario.seed, "steps": {}}
-    sections = []
+    previous = _previous_manifest(out, quick, toml)
+    if steps and previous:  # a partial run keeps the other steps' results of the same configuration
+        manifest["steps"] = {k: v for k, v in previous["steps"].items() if k not in steps}
+    manifest["config_toml"] = toml
     for step in STEPS:
         if steps and step.name not in steps:
             continue
         t0 = time.perf_counter()
         res = step.run(cfg, out, quick, workers, progress)
         wall = time.perf_counter() - t0
-        manifest["steps"][step.name] = {"wall_time_s": wall, "files": res["files"], "numbers": res["numbers"]}
-        sections.append(res["markdown"])
+        manifest["steps"][step.name] = {
+            "wall_time_s": wall,
+            "files": res["files"],
+            "numbers": res["numbers"],
+            "markdown": res["markdown"],
+        }
         (out / "manifest.json").write_text(json.dumps(_jsonable(manifest), indent=2))
     report = ["# mss-casadi reproduction of Basar & Ghosh, MSS-OTALG", ""]
     report.append(
         "Each section puts a figure or table of the paper, by its label, next to the project's; "
-        "the deviations from the paper are listed in the README (section *Deviations from the paper*)."
+        "the deviations from the paper are listed in the README (section *Deviations from the paper*). "
+        f"{'Quick run (small Monte Carlo campaign).' if quick else 'Full run.'}"
     )
-    report += ["", *sections, "", "## Wall time of each step", "", "| step | wall time [s] |", "|---|---|"]
-    report += [f"| {k} | {v['wall_time_s']:.1f} |" for k, v in manifest["steps"].items()]
+    order = [s.name for s in STEPS if s.name in manifest["steps"]]
+    report += ["", *(manifest["steps"][k]["markdown"] for k in order)]
+    report += ["", "## Wall time of each step", "", "| step | wall time [s] |", "|---|---|"]
+    report += [f"| {k} | {manifest['steps'][k]['wall_time_s']:.1f} |" for k in order]
     (out / "report.md").write_text("\n".join(report) + "\n")
     return manifest
+
+
+def _previous_manifest(out: Path, quick: bool, toml: str) -> dict | None:
+    try:
+        prev = json.loads((out / "manifest.json").read_text())
+    except (OSError, ValueError):
+        return None
+    if prev.get("quick") != quick or prev.get("config_toml") != toml:
+        return None
+    return prev
 
 
 def _jsonable(x):
