@@ -461,7 +461,7 @@ def _dask(tasks: Sequence[Task], client) -> Iterator[list[dict]]:
 
     futs = {client.submit(_run_task_safely, t, pure=False): t for t in tasks}
     try:
-        for fut in distributed.as_completed(list(futs)):
+        for fut in distributed.as_completed(list(futs), loop=client.loop):
             try:
                 rows = fut.result()
             except Exception as exc:  # e.g. KilledWorker after Dask's own retries: record, go on

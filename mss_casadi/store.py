@@ -23,7 +23,7 @@ from typing import Sequence
 
 from .errors import ConfigError
 
-__all__ = ["RunStore", "RUN_COLUMNS", "SCHEMA_VERSION"]
+__all__ = ["RunStore", "RUN_COLUMNS", "ROW_KEYS", "SCHEMA_VERSION"]
 
 SCHEMA_VERSION = 1
 
@@ -59,6 +59,12 @@ RUN_COLUMNS = (
     ("wall_time_s", "REAL"),
 )
 _NAMES = tuple(c for c, _ in RUN_COLUMNS)
+#: Keys of a row dict, in order (as :func:`mss_casadi.campaign.summary_row` builds it).
+ROW_KEYS = (
+    "campaign_id", "law", "case", "idx", "seed", "r0", "v0", "status", "reason", "fuel_used_kg",
+    "touchdown_time_s", "final_position_m", "final_velocity_mps", "miss_distance_m", "horizontal_miss_m",
+    "min_terrain_clearance_m", "min_step_clearance_m", "terrain_violated", "peak_thrust_n", "wall_time_s",
+)  # fmt: skip
 _SCALARS = (
     "fuel_used_kg",
     "touchdown_time_s",
@@ -99,22 +105,26 @@ def _flatten(row: dict) -> tuple:
 
 def _unflatten(rec: Sequence) -> dict:
     d = dict(zip(_NAMES, rec))
-    row = {
-        "campaign_id": d["campaign_id"],
-        "law": d["law"],
-        "case": d["case_name"],
-        "idx": int(d["idx"]),
-        "seed": int(d["seed"]),
+    vec = {
         "r0": [_real(d["x0"]), _real(d["y0"]), _real(d["z0"])],
         "v0": [_real(d["vx0"]), _real(d["vy0"]), _real(d["vz0"])],
-        "status": d["status"],
-        "reason": d["reason"],
         "final_position_m": [_real(d["xf"]), _real(d["yf"]), _real(d["zf"])],
         "final_velocity_mps": [_real(d["vxf"]), _real(d["vyf"]), _real(d["vzf"])],
-        "terrain_violated": bool(d["terrain_violated"]),
     }
-    for k in _SCALARS:
-        row[k] = _real(d[k])
+    row = {}
+    for k in ROW_KEYS:
+        if k in vec:
+            row[k] = vec[k]
+        elif k in _SCALARS:
+            row[k] = _real(d[k])
+        elif k == "case":
+            row[k] = d["case_name"]
+        elif k in ("idx", "seed"):
+            row[k] = int(d[k])
+        elif k == "terrain_violated":
+            row[k] = bool(d[k])
+        else:
+            row[k] = d[k]
     return row
 
 

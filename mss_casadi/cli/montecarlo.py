@@ -1,0 +1,150 @@
+"""``mss-casadi montecarlo``: the paper's Monte Carlo campaigns (Tables 2 and 3, box plots), resumable.
+
+Runs every selected law on the same ``--n`` initial states drawn from Table 1,
+under a_p = 0 and a_p != 0, stores each run in SQLite as it finishes (running
+the same command again resumes), then prints Tables 2 and 3 next to the
+paper's values and the paired t-test, and writes the tables (Markdown, LaTeX,
+CSV) and the box plots to ``--out``.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ..campaign import CASES, DEFAULT_DISPERSION, DISPERSIONS, INTEGRATORS, CampaignConfig, run_campaign
+from ..config import Config, load_config
+from ..errors import ConfigError
+from ..fastsim import DEFAULT_STEPS_PER_PERIOD
+from ..guidance import LAWS
+from ..stats import PAPER_T_STAT, TABLE_NUMBERS, campaign_statistics, paired_fuel_ttest, table_csv, table_latex, table_markdown
+from .common import figures_dir, print_json
+
+__all__ = ["add_parser", "run", "write_tables", "default_store"]
+
+
+def _names(values: list[str] | None) -> list[str] | None:
+    if values is None:
+        return None
+    out = [x.strip() for v in values for x in v.split(",") if x.strip()]
+    return out
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("montecarlo", help="Monte Carlo campaign: Tables 2 and 3, box plots, t-test", description=__doc__)
+    p.add_argument("--n", type=int, default=300, help="number of initial states (default 300)")
+    p.add_argument("--seed", type=int, default=0, help="campaign seed (initial states and thrust errors; default 0)")
+    p.add_argument("--laws", nargs="+", metavar="LAW", help=f"laws, comma- or space-separated (default all: {','.join(LAWS)})")
+    p.add_argument("--cases", nargs="+", metavar="CASE", help="zero (a_p = 0) and/or perturbed (a_p != 0); default both")
+    p.add_argument(
+        "--dispersion",
+        choices=DISPERSIONS,
+        default=DEFAULT_DISPERSION,
+        help=f"reading of Table 1's SD row: standard deviations or variances (default {DEFAULT_DISPERSION})",
+    )
+    p.add_argument("--integrator", choices=INTEGRATORS, default="fast", help="fast (compiled RK4, default) or cvodes")
+    p.add_argument(
+        "--steps-per-period",
+        type=int,
+        default=DEFAULT_STEPS_PER_PERIOD,
+        help=f"RK4 steps per 0.1 s output period of the fast integrator (default {DEFAULT_STEPS_PER_PERIOD})",
+    )
+    p.add_argument("--workers", type=int, help="processes (default: all cores; 0: run in this process)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786")
+    p.add_argument("--chunk", type=int, help="runs per task (default 32 with the fast integrator, 4 with cvodes)")
+    p.add_argument("--store", metavar="FILE", help="SQLite store (default results/montecarlo-<campaign id>.sqlite)")
+    p.add_argument("--config", metavar="FILE", help="TOML configuration file (sections as in mss_casadi.config)")
+    p.add_argument("--no-thrust-error", action="store_true", help="turn the +-5 %% per-axis thrust error off")
+    p.add_argument("--out", metavar="DIR", help="folder for tables and figures (default figures/)")
+    p.add_argument("--no-figures", action="store_true", help="write the tables but not the figures")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print the statistics as one JSON object")
+    p.set_defaults(func=run)
+
+
+def default_store(ccfg: CampaignConfig) -> Path:
+    return Path("results") / f"montecarlo-{ccfg.campaign_id}.sqlite"
+
+
+def campaign_from_args(args) -> CampaignConfig:
+    base = load_config(args.config) if args.config else Config()
+    if args.no_thrust_error:
+        base = base.with_(scenario={"thrust_error": False})
+    kw = {}
+    laws, cases = _names(args.laws), _names(args.cases)
+    if laws is not None:
+        kw["laws"] = tuple(laws)
+    if cases is not None:
+        kw["cases"] = tuple(cases)
+    return CampaignConfig(
+        n=args.n,
+        seed=args.seed,
+        dispersion=args.dispersion,
+        integrator=args.integrator,
+        steps_per_period=args.steps_per_period,
+        base=base,
+        **kw,
+    )
+
+
+def write_tables(stats: dict, out: Path, labels: dict | None = None) -> list[Path]:
+    """Tables 2 and/or 3 as Markdown, LaTeX and CSV under ``out``."""
+    files = []
+    for case in stats["cases"]:
+        stem = out / f"montecarlo_table{TABLE_NUMBERS[case]}"
+        for ext, text in (
+            (".md", table_markdown(stats, case, labels)),
+            (".tex", table_latex(stats, case, labels)),
+            (".csv", table_csv(stats, case)),
+        ):
+            path = stem.with_suffix(ext)
+            path.write_text(text, encoding="utf-8")
+            files.append(path)
+    return files
+
+
+def run(args) -> int:
+    ccfg = campaign_from_args(args)
+    if args.workers is not None and args.workers < 0:
+        raise ConfigError(f"--workers {args.workers} must be >= 0 (0 runs in this process); e.g. --workers 2")
+    store = Path(args.store) if args.store else default_store(ccfg)
+    out = figures_dir(args.out)
+    res = run_campaign(
+        ccfg,
+        store,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        chunk=args.chunk,
+        progress=not args.no_progress,
+    )
+    stats = campaign_statistics(res.rows, ccfg.laws, ccfg.cases)
+    from ..plotting.common import LAW_LABELS
+
+    files = write_tables(stats, out, LAW_LABELS)
+    if not args.no_figures:
+        from ..plotting.montecarlo import write_figures
+
+        files += write_figures(res.rows, ccfg.cases, ccfg.laws, out)
+    if args.json:
+        print_json(stats)
+        return 0
+    reasons = {}
+    for r in res.rejected:
+        reasons[r.reason] = reasons.get(r.reason, 0) + 1
+    print(f"campaign {ccfg.campaign_id}: n = {ccfg.n}, seed = {ccfg.seed}, dispersion = {ccfg.dispersion}, "
+          f"integrator = {ccfg.integrator}")
+    print(f"store {store}: {len(res.rows)} runs ({res.executed} run now, in {res.wall_time_s:.1f} s)")
+    print(f"rejected initial-state draws: {len(res.rejected)}" + (f" {reasons}" if reasons else ""))
+    for case in ccfg.cases:
+        print(f"\nTable {TABLE_NUMBERS[case]} ({'a_p = 0' if case == 'zero' else 'a_p != 0'}): mean (sd), "
+              f"measured and paper\n")
+        print(table_markdown(stats, case, LAW_LABELS))
+    for case in ccfg.cases:
+        test = paired_fuel_ttest(res.rows, case)
+        if test is not None:
+            paper = f" (paper: t = {PAPER_T_STAT})" if case == "zero" else ""
+            print(f"paired t-test, {case}: H1 fuel(aug. OSG) > fuel(MSS-OTALG): t = {test.t:.2f}, "
+                  f"p = {test.p:.3g}, n = {test.n}, mean difference {test.mean_difference_kg:.2f} kg{paper}")
+    print("\nwritten: " + ", ".join(str(f) for f in files))
+    sys.stdout.flush()
+    return 0

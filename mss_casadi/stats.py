@@ -1,0 +1,225 @@
+"""Statistics of a Monte Carlo campaign: Tables 2 and 3 of the paper and the paired t-test.
+
+Rows are the dicts of :mod:`mss_casadi.store`. Per case and law, the mean and
+the sample standard deviation (ddof = 1, as MATLAB's ``std``) of the fuel used
+Delta m, Delta x, Delta y (final position), Delta v_z (final vertical
+velocity) and the 3-D miss distance are taken over the runs that did not fail
+(landed, or stopped at t_f); terrain hits (clearance below zero anywhere on the
+output grid) are counted among those runs, failures separately.
+
+The paired t-test is the paper's: H0 Delta m(aug. OSG) = Delta m(MSS-OTALG)
+against H1 Delta m(aug. OSG) > Delta m(MSS-OTALG), on the initial states where
+neither run failed (:func:`scipy.stats.ttest_rel`, ``alternative="greater"``).
+The paper reports t = 14.35 for a_p = 0.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+from scipy import stats as sps
+
+__all__ = [
+    "QUANTITIES",
+    "QUANTITY_LABELS",
+    "PAPER_TABLES",
+    "PAPER_T_STAT",
+    "TABLE_NUMBERS",
+    "row_value",
+    "law_statistics",
+    "campaign_statistics",
+    "PairedTest",
+    "paired_fuel_ttest",
+    "table_markdown",
+    "table_latex",
+    "table_csv",
+]
+
+#: Quantities of the JSON summary, in order.
+QUANTITIES = ("fuel_used_kg", "dx_m", "dy_m", "dvz_mps", "miss_distance_m")
+QUANTITY_LABELS = {
+    "fuel_used_kg": "Δm [kg]",
+    "dx_m": "Δx [m]",
+    "dy_m": "Δy [m]",
+    "dvz_mps": "Δv_z [m/s]",
+    "miss_distance_m": "miss [m]",
+}
+_LATEX_LABELS = {
+    "fuel_used_kg": r"$\Delta m$ [kg]",
+    "dx_m": r"$\Delta x$ [m]",
+    "dy_m": r"$\Delta y$ [m]",
+    "dvz_mps": r"$\Delta v_z$ [m/s]",
+    "miss_distance_m": r"miss [m]",
+}
+#: The quantities of the paper's Tables 2 and 3.
+TABLE_QUANTITIES = ("fuel_used_kg", "dx_m", "dy_m", "dvz_mps")
+#: Paper table number of each case.
+TABLE_NUMBERS = {"zero": 2, "perturbed": 3}
+
+#: Tables 2 (a_p = 0) and 3 (a_p != 0) of the paper: (mean, sd) per law and quantity (formulation notes sec. 5).
+PAPER_TABLES = {
+    "zero": {
+        "mss-otalg": {"fuel_used_kg": (366.67, 12.72), "dx_m": (1.65e-5, 6.25e-4), "dy_m": (4.37e-5, 6.48e-4), "dvz_mps": (-3.32e-2, 8.29e-2)},
+        "aug-osg": {"fuel_used_kg": (371.73, 12.89), "dx_m": (1.67e-6, 6.78e-4), "dy_m": (-1.55e-5, 6.19e-4), "dvz_mps": (-6.69e-2, 0.13)},
+        "otalg": {"fuel_used_kg": (365.91, 19.62), "dx_m": (-2.40, 46.29), "dy_m": (1.84, 31.23), "dvz_mps": (-7.43, 4.22)},
+    },
+    "perturbed": {
+        "mss-otalg": {"fuel_used_kg": (367.73, 11.74), "dx_m": (2.75e-5, 1.37e-3), "dy_m": (-4.71e-5, 1.37e-4), "dvz_mps": (-0.17, 4.49e-2)},
+        "aug-osg": {"fuel_used_kg": (381.33, 12.46), "dx_m": (3.03e-5, 1.05e-3), "dy_m": (-9.02e-5, 1.02e-3), "dvz_mps": (-0.19, 0.15)},
+        "otalg": {"fuel_used_kg": (361.50, 19.58), "dx_m": (-1.87, 36.36), "dy_m": (1.41, 23.66), "dvz_mps": (-8.21, 3.71)},
+    },
+}  # fmt: skip
+#: The paper's paired t statistic (aug. OSG fuel > MSS-OTALG fuel, a_p = 0).
+PAPER_T_STAT = 14.35
+
+
+def row_value(row: dict, quantity: str) -> float:
+    """One quantity of a stored row."""
+    if quantity == "dx_m":
+        return row["final_position_m"][0]
+    if quantity == "dy_m":
+        return row["final_position_m"][1]
+    if quantity == "dvz_mps":
+        return row["final_velocity_mps"][2]
+    return row[quantity]
+
+
+def _mean_sd(x: np.ndarray) -> dict:
+    if x.size == 0:
+        return {"mean": math.nan, "sd": math.nan}
+    return {"mean": float(np.mean(x)), "sd": float(np.std(x, ddof=1)) if x.size > 1 else math.nan}
+
+
+def law_statistics(rows: Sequence[dict]) -> dict:
+    """Statistics of the rows of one law and case (the inner dict of the ``--json`` layout)."""
+    ok = [r for r in rows if r["status"] != "failed"]
+    out = {q: _mean_sd(np.array([row_value(r, q) for r in ok], dtype=float)) for q in QUANTITIES}
+    out["terrain_hits"] = int(sum(bool(r["terrain_violated"]) for r in ok))
+    out["failures"] = len(rows) - len(ok)
+    out["runs"] = len(rows)
+    return out
+
+
+@dataclass(frozen=True)
+class PairedTest:
+    """Paired one-sided t-test of fuel used, law ``a`` > law ``b``."""
+
+    t: float
+    p: float
+    n: int
+    mean_difference_kg: float
+
+
+def _fuel_by_index(rows: Sequence[dict], law: str, case: str) -> dict[int, float]:
+    return {r["idx"]: r["fuel_used_kg"] for r in rows if r["law"] == law and r["case"] == case and r["status"] != "failed"}
+
+
+def paired_fuel_ttest(rows: Sequence[dict], case: str = "zero", a: str = "aug-osg", b: str = "mss-otalg") -> PairedTest | None:
+    """H1: fuel(a) > fuel(b) over the states where both ran; None with fewer than two pairs."""
+    fa, fb = _fuel_by_index(rows, a, case), _fuel_by_index(rows, b, case)
+    idx = sorted(set(fa) & set(fb))
+    if len(idx) < 2:
+        return None
+    xa = np.array([fa[i] for i in idx])
+    xb = np.array([fb[i] for i in idx])
+    res = sps.ttest_rel(xa, xb, alternative="greater")
+    return PairedTest(t=float(res.statistic), p=float(res.pvalue), n=len(idx), mean_difference_kg=float(np.mean(xa - xb)))
+
+
+def campaign_statistics(rows: Sequence[dict], laws: Sequence[str] | None = None, cases: Sequence[str] | None = None) -> dict:
+    """The ``--json`` layout: ``{"cases": {case: {law: stats}}, "t_stat_fuel_aug_osg_vs_mss": T}``.
+
+    T is the paired t statistic of the a_p = 0 case (None when it cannot be formed).
+    """
+    laws = list(laws) if laws is not None else list(dict.fromkeys(r["law"] for r in rows))
+    cases = list(cases) if cases is not None else list(dict.fromkeys(r["case"] for r in rows))
+    out: dict = {"cases": {}}
+    for case in cases:
+        out["cases"][case] = {
+            law: law_statistics([r for r in rows if r["case"] == case and r["law"] == law]) for law in laws
+        }
+    test = paired_fuel_ttest(rows, "zero")
+    out["t_stat_fuel_aug_osg_vs_mss"] = test.t if test else None
+    return out
+
+
+# ------------------------------------------------------------------ tables
+def _fmt(x) -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "–"
+    ax = abs(x)
+    if ax != 0 and (ax < 1e-2 or ax >= 1e5):
+        return f"{x:.2e}"
+    return f"{x:.2f}"
+
+
+def _cell(ms) -> str:
+    return f"{_fmt(ms[0])} ({_fmt(ms[1])})" if ms else "–"
+
+
+def _table_rows(stats: dict, case: str):
+    for law, st in stats["cases"][case].items():
+        paper = PAPER_TABLES.get(case, {}).get(law, {})
+        yield law, st, paper
+
+
+def table_markdown(stats: dict, case: str, labels: dict | None = None) -> str:
+    """Table 2 (case "zero") or 3 ("perturbed"): measured mean (sd) next to the paper's."""
+    labels = labels or {}
+    head = ["law"]
+    for q in TABLE_QUANTITIES:
+        head += [QUANTITY_LABELS[q], "paper"]
+    head += ["runs", "terrain hits", "failures"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for law, st, paper in _table_rows(stats, case):
+        cells = [labels.get(law, law)]
+        for q in TABLE_QUANTITIES:
+            cells += [_cell((st[q]["mean"], st[q]["sd"])), _cell(paper.get(q))]
+        cells += [str(st["runs"]), str(st["terrain_hits"]), str(st["failures"])]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def table_latex(stats: dict, case: str, labels: dict | None = None) -> str:
+    """The same table as a LaTeX tabular (measured and paper, mean (sd))."""
+    labels = labels or {}
+    n = TABLE_NUMBERS.get(case, "")
+    cols = "l" + "rr" * len(TABLE_QUANTITIES) + "rrr"
+    head = ["Guidance law"]
+    for q in TABLE_QUANTITIES:
+        head += [_LATEX_LABELS[q], "paper"]
+    head += ["runs", "hits", "fail."]
+    out = [
+        f"% Table {n} of the paper ({'a_p = 0' if case == 'zero' else 'a_p != 0'}): mean (sd), measured and published",
+        rf"\begin{{tabular}}{{{cols}}}",
+        r"\hline",
+        " & ".join(head) + r" \\",
+        r"\hline",
+    ]
+    for law, st, paper in _table_rows(stats, case):
+        cells = [labels.get(law, law)]
+        for q in TABLE_QUANTITIES:
+            cells += [_cell((st[q]["mean"], st[q]["sd"])), _cell(paper.get(q))]
+        cells += [str(st["runs"]), str(st["terrain_hits"]), str(st["failures"])]
+        out.append(" & ".join(c.replace("–", "--") for c in cells) + r" \\")
+    out += [r"\hline", r"\end{tabular}"]
+    return "\n".join(out) + "\n"
+
+
+def table_csv(stats: dict, case: str) -> str:
+    """Long-format CSV: one line per law and quantity, measured and paper values at full precision."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["case", "law", "quantity", "mean", "sd", "paper_mean", "paper_sd", "runs", "terrain_hits", "failures"])
+    for law, st, paper in _table_rows(stats, case):
+        for q in QUANTITIES:
+            pm, ps = paper.get(q, ("", ""))
+            w.writerow(
+                [case, law, q, repr(st[q]["mean"]), repr(st[q]["sd"]), pm, ps, st["runs"], st["terrain_hits"], st["failures"]]
+            )
+    return buf.getvalue()

@@ -1,0 +1,316 @@
+"""Monte Carlo campaigns: sampling rule, executors, resume after a kill, statistics, t-test, command line."""
+
+import json
+import math
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from scipy import stats as sps
+
+from mss_casadi import campaign as cmp
+from mss_casadi.campaign import CampaignConfig, run_campaign, run_seed, sample_initial_states
+from mss_casadi.cli import main
+from mss_casadi.config import Config
+from mss_casadi.errors import ConfigError
+from mss_casadi.stats import QUANTITIES, campaign_statistics, paired_fuel_ttest, row_value, table_csv, table_markdown
+from mss_casadi.store import RunStore
+
+N = 6
+SMALL = CampaignConfig(n=N, seed=5)
+
+
+def _strip(rows):
+    """Rows without the wall time (the only field that may differ from run to run)."""
+    return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]
+
+
+def _same(a, b):
+    # repr compares floats bit for bit and treats nan == nan
+    return repr(_strip(a)) == repr(_strip(b))
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    path = tmp_path_factory.mktemp("mc") / "serial.sqlite"
+    res = run_campaign(SMALL, path, workers=0, progress=False)
+    return res
+
+
+# ------------------------------------------------------------------ sampling
+def test_sampling_is_a_reproducible_prefix_and_seeds_are_per_index():
+    s6, _ = sample_initial_states(SMALL)
+    s3, _ = sample_initial_states(SMALL.with_(n=3))
+    assert s6[:3] == s3
+    assert sample_initial_states(SMALL)[0] == s6
+    other, _ = sample_initial_states(SMALL.with_(seed=6))
+    assert other[0].r0 != s6[0].r0
+    seeds = [run_seed(SMALL.seed, i) for i in range(N)]
+    assert len(set(seeds)) == N and seeds == [run_seed(SMALL.seed, i) for i in range(N)]
+    assert all(0 <= s < 2**63 for s in seeds)
+
+
+def test_dispersion_readings_scale_the_spread():
+    sd, _ = sample_initial_states(CampaignConfig(n=200, seed=1, dispersion="sd"))
+    var, _ = sample_initial_states(CampaignConfig(n=200, seed=1, dispersion="variance"))
+    x_sd = np.std([s.r0[0] for s in sd])
+    x_var = np.std([s.r0[0] for s in var])
+    assert 1500 < x_sd < 3000  # sd 2200 m
+    assert 30 < x_var < 65  # sd sqrt(2200) = 46.9 m
+
+
+@pytest.mark.parametrize(
+    "r0, v0, reason",
+    [
+        ((0.0, 0.0, 0.01), (0.0, 0.0, -10.0), "below_ground"),
+        ((800.0, 0.0, 300.0), (0.0, 0.0, -10.0), "inside_terrain"),
+        ((0.0, 0.0, 300.0), (0.0, 0.0, -150.0), "cannot_brake"),
+        ((0.0, 0.0, 2500.0), (0.0, 0.0, -80.0), ""),
+    ],
+)
+def test_exclusion_reasons(r0, v0, reason):
+    assert cmp._rejection_reason(Config(), np.array(r0), np.array(v0)) == reason
+
+
+def test_t_f_min_rule_rejects_and_reports_draws():
+    # t_f = 5 s is below t_f,min = 80 / (T_max/m0 - g) = 6.4 s for the mean state: most draws are redrawn
+    cc = CampaignConfig(n=3, seed=2, base=Config().with_(scenario={"t_f": 5.0}))
+    states, rejected = sample_initial_states(cc)
+    assert len(states) == 3 and len(rejected) > 3
+    assert {r.reason for r in rejected} <= {"t_f_min", "cannot_brake", "inside_terrain", "below_ground"}
+    assert "t_f_min" in {r.reason for r in rejected}
+    assert states[-1].draw == len(states) + len(rejected) - 1  # every draw is either kept or reported
+    a_max = Config().vehicle.t_max / Config().vehicle.m0
+    for s in states:
+        t_min, _ = (float(x) for x in cmp._tf_min_function()(s.r0[2], s.v0[2], a_max, Config().planet.g))
+        assert t_min < 5.0
+
+
+def test_minimum_final_time_formula():
+    # upward start: the first candidate is negative; falling start: -v_z0 / (a_max - g)
+    t, d = (float(x) for x in cmp._tf_min_function()(2500.0, -80.0, 16.0, 4.0))
+    assert d < 0 and t == pytest.approx(80.0 / 12.0)
+    t, d = (float(x) for x in cmp._tf_min_function()(100.0, -100.0, 16.0, 4.0))
+    assert d >= 0 and t == pytest.approx((100.0 + math.sqrt(100.0**2 - 2 * 12.0 * 100.0)) / 12.0)
+
+
+def test_campaign_id_covers_what_changes_results_only():
+    base = SMALL.campaign_id
+    assert SMALL.with_(n=300, laws=("ogl",), cases=("zero",)).campaign_id == base
+    assert SMALL.with_(seed=6).campaign_id != base
+    assert SMALL.with_(dispersion="variance").campaign_id != base
+    assert SMALL.with_(integrator="cvodes").campaign_id != base
+    assert SMALL.with_(base=Config().with_(vehicle={"tau": 0.1})).campaign_id != base
+    # per-run scenario fields of the base do not matter: they are set per run
+    assert SMALL.with_(base=Config().with_(scenario={"seed": 7})).campaign_id == base
+
+
+# ----------------------------------------------------------------- executors
+def test_serial_campaign_has_every_run(serial):
+    rows = serial.rows
+    assert len(rows) == N * 4 * 2
+    assert {(r["law"], r["case"], r["idx"]) for r in rows} == {
+        (law, case, i) for law in SMALL.laws for case in SMALL.cases for i in range(N)
+    }
+    assert all(r["status"] in ("landed", "timeout", "failed") for r in rows)
+    # same seed for every law and case of one state (paired comparisons)
+    assert len({(r["idx"], r["seed"]) for r in rows}) == N
+
+
+def test_process_pool_gives_identical_rows(serial, tmp_path):
+    res = run_campaign(SMALL, tmp_path / "pool.sqlite", workers=2, chunk=4, progress=False)
+    assert res.executed == len(serial.rows)
+    assert _same(res.rows, serial.rows)
+
+
+def test_dask_local_cluster_gives_identical_rows(serial, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    # two worker processes, one thread each
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
+        res = run_campaign(SMALL, tmp_path / "dask.sqlite", scheduler=cl.scheduler_address, progress=False)
+    assert _same(res.rows, serial.rows)
+
+
+def test_kill_and_resume_gives_the_rows_of_an_uninterrupted_run(serial, tmp_path):
+    store = tmp_path / "killed.sqlite"
+    argv = ["montecarlo", "--n", str(N), "--seed", str(SMALL.seed), "--workers", "0", "--chunk", "1",
+            "--store", str(store), "--out", str(tmp_path), "--no-figures", "--no-progress"]  # fmt: skip
+    code = f"import sys; from mss_casadi.cli import main; sys.exit(main({argv!r}))"
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    stored = 0
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            if store.exists():
+                try:
+                    with sqlite3.connect(store, timeout=1) as db:
+                        stored = db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+                except sqlite3.OperationalError:
+                    stored = 0
+                if stored >= 8:
+                    break
+            time.sleep(0.02)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    assert proc.returncode == -signal.SIGKILL, "the campaign finished before it could be killed"
+    with RunStore(store, SMALL) as st:
+        kept = st.count()
+    assert 8 <= kept < len(serial.rows)
+    res = run_campaign(SMALL, store, workers=0, progress=False)
+    assert res.executed == len(serial.rows) - kept
+    assert _same(res.rows, serial.rows)
+
+
+def test_resume_runs_only_what_is_missing_and_extends(serial, tmp_path):
+    path = tmp_path / "grow.sqlite"
+    first = run_campaign(SMALL.with_(n=3, laws=("ogl", "otalg")), path, workers=0, progress=False)
+    assert first.executed == 3 * 2 * 2
+    again = run_campaign(SMALL.with_(n=3, laws=("ogl", "otalg")), path, workers=0, progress=False)
+    assert again.executed == 0
+    full = run_campaign(SMALL, path, workers=0, progress=False)
+    assert full.executed == len(serial.rows) - 12
+    assert _same(full.rows, serial.rows)
+
+
+def test_a_failing_run_is_recorded_with_its_reason_and_the_campaign_goes_on(monkeypatch):
+    real = cmp.simulate_many
+
+    def flaky(law, cfgs, **kw):
+        if law == "otalg" and any(c.scenario.r0 == first.r0 for c in cfgs):
+            raise RuntimeError("injected failure")
+        return real(law, cfgs, **kw)
+
+    first = sample_initial_states(SMALL)[0][0]
+    monkeypatch.setattr(cmp, "simulate_many", flaky)
+    res = run_campaign(SMALL.with_(laws=("otalg", "ogl"), cases=("zero",)), None, workers=0, progress=False)
+    failed = [r for r in res.rows if r["status"] == "failed"]
+    assert [(r["law"], r["idx"]) for r in failed] == [("otalg", 0)]
+    assert "injected failure" in failed[0]["reason"]
+    assert math.isnan(failed[0]["fuel_used_kg"])
+    assert sum(r["status"] != "failed" for r in res.rows) == 2 * N - 1
+    st = campaign_statistics(res.rows, ("otalg", "ogl"), ("zero",))
+    assert st["cases"]["zero"]["otalg"]["failures"] == 1 and st["cases"]["zero"]["otalg"]["runs"] == N
+
+
+def test_cvodes_integrator_agrees_with_the_fast_one(serial):
+    cc = SMALL.with_(n=2, laws=("mss-otalg",), cases=("perturbed",), integrator="cvodes")
+    ref = run_campaign(cc, None, workers=0, progress=False).rows
+    fast = [r for r in serial.rows if r["law"] == "mss-otalg" and r["case"] == "perturbed" and r["idx"] < 2]
+    for a, b in zip(ref, fast):
+        assert a["status"] == b["status"]
+        assert abs(a["fuel_used_kg"] - b["fuel_used_kg"]) < 0.01
+        assert np.allclose(a["final_velocity_mps"], b["final_velocity_mps"], atol=1e-3)
+
+
+# ---------------------------------------------------------------- statistics
+def test_statistics_match_a_direct_computation_from_the_store(serial):
+    stats = campaign_statistics(serial.rows, SMALL.laws, SMALL.cases)
+    db = sqlite3.connect(serial.store_path)
+    cols = {"fuel_used_kg": "fuel_used_kg", "dx_m": "xf", "dy_m": "yf", "dvz_mps": "vzf", "miss_distance_m": "miss_distance_m"}
+    for case in SMALL.cases:
+        for law in SMALL.laws:
+            st = stats["cases"][case][law]
+            for q in QUANTITIES:
+                vals = np.array(
+                    db.execute(
+                        f"SELECT {cols[q]} FROM runs WHERE law=? AND case_name=? AND status != 'failed'", (law, case)
+                    ).fetchall(),
+                    float,
+                ).ravel()
+                assert st[q]["mean"] == pytest.approx(vals.mean(), rel=1e-12, abs=1e-15)
+                assert st[q]["sd"] == pytest.approx(np.sqrt(np.sum((vals - vals.mean()) ** 2) / (vals.size - 1)), rel=1e-9)
+            hits = db.execute(
+                "SELECT COUNT(*) FROM runs WHERE law=? AND case_name=? AND terrain_violated=1 AND status!='failed'",
+                (law, case),
+            ).fetchone()[0]
+            assert st["terrain_hits"] == hits
+            assert st["runs"] == N
+    db.close()
+
+
+def test_t_test_matches_scipy_and_the_textbook_formula(serial):
+    rows = serial.rows
+    aug = {r["idx"]: r["fuel_used_kg"] for r in rows if r["law"] == "aug-osg" and r["case"] == "zero"}
+    mss = {r["idx"]: r["fuel_used_kg"] for r in rows if r["law"] == "mss-otalg" and r["case"] == "zero"}
+    a = np.array([aug[i] for i in range(N)])
+    b = np.array([mss[i] for i in range(N)])
+    ref = sps.ttest_rel(a, b, alternative="greater")
+    test = paired_fuel_ttest(rows, "zero")
+    assert test.t == ref.statistic and test.p == ref.pvalue and test.n == N
+    d = a - b
+    assert test.t == pytest.approx(d.mean() / (d.std(ddof=1) / math.sqrt(N)), rel=1e-12)
+    stats = campaign_statistics(rows, SMALL.laws, SMALL.cases)
+    assert stats["t_stat_fuel_aug_osg_vs_mss"] == test.t
+
+
+def test_tables_carry_measured_and_paper_values(serial):
+    stats = campaign_statistics(serial.rows, SMALL.laws, SMALL.cases)
+    md = table_markdown(stats, "zero")
+    assert "366.67 (12.72)" in md and "mss-otalg" in md
+    csv_text = table_csv(stats, "perturbed")
+    line = [x for x in csv_text.splitlines() if x.startswith("perturbed,aug-osg,fuel_used_kg")][0]
+    assert line.split(",")[5:7] == ["381.33", "12.46"]
+    mean = float(line.split(",")[3])
+    assert mean == stats["cases"]["perturbed"]["aug-osg"]["fuel_used_kg"]["mean"]
+
+
+# ------------------------------------------------------------- command line
+def test_cli_json_layout_and_outputs(serial, tmp_path, capsys):
+    code = main(["montecarlo", "--n", str(N), "--seed", str(SMALL.seed), "--store", str(serial.store_path),
+                 "--out", str(tmp_path), "--json", "--no-progress"])  # fmt: skip
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) == {"cases", "t_stat_fuel_aug_osg_vs_mss"}
+    assert list(out["cases"]) == ["zero", "perturbed"]
+    for case in out["cases"].values():
+        assert list(case) == list(SMALL.laws)
+        for st in case.values():
+            assert set(st) == {*QUANTITIES, "terrain_hits", "failures", "runs"}
+            assert set(st["fuel_used_kg"]) == {"mean", "sd"}
+    direct = campaign_statistics(serial.rows, SMALL.laws, SMALL.cases)
+    assert out["cases"]["zero"]["otalg"]["dvz_mps"]["mean"] == direct["cases"]["zero"]["otalg"]["dvz_mps"]["mean"]
+    for stem in ("landingDispersion_0aP", "landingDispersion_aP", "landingDispersion_xy"):
+        assert (tmp_path / f"{stem}.png").stat().st_size > 0 and (tmp_path / f"{stem}.pdf").stat().st_size > 0
+    for n in (2, 3):
+        for ext in ("md", "tex", "csv"):
+            assert (tmp_path / f"montecarlo_table{n}.{ext}").exists()
+
+
+def test_cli_text_report(serial, tmp_path, capsys):
+    code = main(["montecarlo", "--n", "3", "--seed", str(SMALL.seed), "--store", str(serial.store_path),
+                 "--out", str(tmp_path), "--no-figures", "--no-progress", "--laws", "mss-otalg,aug-osg"])  # fmt: skip
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "Table 2" in text and "Table 3" in text and "paired t-test" in text and "0 run now" in text
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--n", "0"], "n = 0"),
+        (["--workers", "-1"], "--workers -1"),
+        (["--laws", "mss-otalg,osg"], "unknown law 'osg'"),
+        (["--cases", "windy"], "unknown case 'windy'"),
+        (["--scheduler", "tcp://127.0.0.1:9"], "cannot reach the Dask scheduler"),
+    ],
+)
+def test_cli_bad_input_is_a_clear_error(extra, message, tmp_path, capsys):
+    argv = ["montecarlo", "--n", "2", "--store", str(tmp_path / "s.sqlite"), "--out", str(tmp_path), "--no-progress"]
+    t0 = time.monotonic()
+    assert main(argv + extra) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert time.monotonic() - t0 < 15  # the scheduler timeout is a few seconds
+
+
+def test_cli_store_of_another_campaign_is_a_clear_error(serial, tmp_path, capsys):
+    argv = ["montecarlo", "--n", "2", "--seed", str(SMALL.seed + 1), "--store", str(serial.store_path),
+            "--out", str(tmp_path), "--no-progress", "--no-figures"]  # fmt: skip
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "belongs to campaign" in err and "seed: stored 5 vs now 6" in err

@@ -1,0 +1,84 @@
+"""The SQLite run store: exact round trip, campaign identity, rejections."""
+
+import math
+
+import pytest
+
+from mss_casadi.campaign import CampaignConfig, Rejection
+from mss_casadi.errors import ConfigError
+from mss_casadi.store import RunStore
+
+CC = CampaignConfig(n=2, seed=1)
+
+
+def _row(idx, law="ogl", case="zero", status="landed", **over):
+    row = {
+        "campaign_id": CC.campaign_id,
+        "law": law,
+        "case": case,
+        "idx": idx,
+        "seed": 2**62 + idx,
+        "r0": [1.0 / 3.0, -2200.123456789, 2500.0],
+        "v0": [0.1, -80.0, 1e-300],
+        "status": status,
+        "reason": "" if status != "failed" else "RuntimeError: boom",
+        "fuel_used_kg": 366.6700000000001,
+        "touchdown_time_s": math.nan if status != "landed" else 99.85,
+        "final_position_m": [1e-7, -3e-9, 0.05],
+        "final_velocity_mps": [1e-3, 2e-3, -0.7],
+        "miss_distance_m": 0.05,
+        "horizontal_miss_m": 1e-7,
+        "min_terrain_clearance_m": 0.05,
+        "min_step_clearance_m": math.inf,
+        "terrain_violated": False,
+        "peak_thrust_n": 31000.0,
+        "wall_time_s": 0.01,
+    }
+    row.update(over)
+    return row
+
+
+def test_round_trip_is_exact_with_nan_and_inf(tmp_path):
+    rows = [_row(0), _row(1, status="timeout"), _row(0, law="mss-otalg", status="failed", terrain_violated=True)]
+    with RunStore(tmp_path / "a.sqlite", CC) as st:
+        st.add_rows(rows)
+    with RunStore(tmp_path / "a.sqlite", CC) as st:
+        back = st.rows(laws=("mss-otalg", "ogl"), cases=("zero",))
+        assert st.done_keys() == {("ogl", "zero", 0), ("ogl", "zero", 1), ("mss-otalg", "zero", 0)}
+    assert [r["law"] for r in back] == ["mss-otalg", "ogl", "ogl"]
+    assert repr(back[1]) == repr(rows[0])
+    assert repr(back[2]) == repr(rows[1])
+    assert back[0]["reason"] == "RuntimeError: boom" and back[0]["terrain_violated"] is True
+    assert math.isnan(back[2]["touchdown_time_s"]) and back[1]["min_step_clearance_m"] == math.inf
+
+
+def test_a_store_of_another_configuration_is_refused(tmp_path):
+    path = tmp_path / "b.sqlite"
+    RunStore(path, CC).close()
+    RunStore(path, CC.with_(n=50, laws=("ogl",))).close()  # same campaign, other selection: fine
+    with pytest.raises(ConfigError, match=r"belongs to campaign .*dispersion: stored 'sd' vs now 'variance'"):
+        RunStore(path, CC.with_(dispersion="variance"))
+
+
+def test_not_a_database_is_a_config_error(tmp_path):
+    path = tmp_path / "c.sqlite"
+    path.write_text("not sqlite at all, " * 100)
+    with pytest.raises(ConfigError, match="not a usable SQLite database"):
+        RunStore(path, CC)
+
+
+def test_rejections_are_stored_once(tmp_path):
+    rej = [Rejection(3, (0.0, 0.0, 0.01), (0.0, 0.0, -1.0), "below_ground")]
+    with RunStore(tmp_path / "d.sqlite", CC) as st:
+        st.record_rejections(rej)
+        st.record_rejections(rej)
+        assert st.rejections() == [{"draw": 3, "r0": [0.0, 0.0, 0.01], "v0": [0.0, 0.0, -1.0], "reason": "below_ground"}]
+
+
+def test_in_memory_store_and_foreign_rows():
+    st = RunStore(None, CC)
+    st.add_rows([_row(0)])
+    assert st.count() == 1
+    with pytest.raises(ValueError, match="row of campaign"):
+        st.add_rows([_row(1, campaign_id="other")])
+    st.close()
