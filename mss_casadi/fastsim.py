@@ -82,6 +82,8 @@ __all__ = [
 DEFAULT_STEPS_PER_PERIOD = 20
 #: Runs integrated together by one mapped call.
 DEFAULT_BATCH = 32
+#: Output periods integrated per call (fewer Python round trips; results do not depend on it).
+PERIODS_PER_CALL = 10
 
 
 # ------------------------------------------------------------------ model
@@ -218,15 +220,25 @@ def integrator_compiled(law: str, cfg: Config, steps_per_period: int = None) -> 
 
 
 def _batch_functions(law: str, mcfg: Config, n_steps: int, batch: int):
-    """The period function mapped over ``batch`` lanes (a loop in CasADi's C++ core), itself, and thrust."""
+    """(``PERIODS_PER_CALL`` periods of ``batch`` lanes per call, the single period function, thrust)."""
     with _BUILD_LOCK:
         Fc, _, thrust = _model_functions(law, mcfg, n_steps)
-        return _mapped(Fc, batch), Fc, thrust
+        return _accumulated(Fc, PERIODS_PER_CALL, batch), Fc, thrust
 
 
 @functools.lru_cache(maxsize=256)
-def _mapped(F: ca.Function, batch: int) -> ca.Function:
-    return F.map(batch, "serial")
+def _accumulated(F: ca.Function, periods: int, batch: int) -> ca.Function:
+    """``periods`` consecutive calls of F (mapaccum: each period starts from the last), mapped over lanes.
+
+    The loops run in CasADi's C++ core around the (compiled) period function,
+    so each lane sees exactly the arithmetic of one-period-at-a-time calls.
+    Inputs: x0 (10 x B), t0 (1 x P B), p (4 x P B), L (1 x P B), lane-major.
+    """
+    x = ca.MX.sym("x", STATE_SIZE)
+    t0, p, L = ca.MX.sym("t0"), ca.MX.sym("p", PARAM_SIZE), ca.MX.sym("L")
+    xf, th = F(t0, x, p, L)
+    G = ca.Function("period_x_first", [x, t0, p, L], [xf, th])
+    return G.mapaccum(periods).map(batch, "serial")
 
 
 # ----------------------------------------------------------------- running
@@ -293,83 +305,86 @@ def _locate_touchdown(F, xa, param, ta, L_hi, z_td):
     return ta + L, x
 
 
-def _run_batch(law: str, lanes: Sequence[_Lane], mcfg: Config, n_steps: int, batch: int) -> list[tuple]:
-    """Integrate up to ``batch`` lanes together. Returns per lane (t, X, thrust, status, reason)."""
+def _period_times(mcfg: Config) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Start time, length and hold-interval index of every output period of a flight."""
     dt_e, n_int, k = interval_layout(mcfg)
     t_f = mcfg.scenario.t_f
+    q = np.arange(n_int * k)
+    i = q // k
+    L = np.minimum(dt_e, t_f - i * dt_e) / k
+    return i * dt_e + (q - i * k) * L, L, i
+
+
+def _run_batch(law: str, lanes: Sequence[_Lane], mcfg: Config, n_steps: int) -> list[tuple]:
+    """Integrate lanes together. Returns per lane (t, X, thrust, status, reason) on the output grid."""
+    t_f = mcfg.scenario.t_f
     z_td = mcfg.simulation.touchdown_altitude
-    Fb, F1, thrust_fn = _batch_functions(law, mcfg, n_steps, batch)
     n = len(lanes)
-    n_out = n_int * k
-    X = np.zeros((STATE_SIZE, batch))
-    P = np.zeros((PARAM_SIZE, batch))
-    for j, ln in enumerate(lanes):
-        X[:, j] = ln.x0
-        P[3, j] = ln.amp
+    K = PERIODS_PER_CALL
+    Fb, F1, thrust_fn = _batch_functions(law, mcfg, n_steps, n)
+    t_start, L_per, interval = _period_times(mcfg)
+    n_out = t_start.size
+    n_calls = -(-n_out // K)
+    pad = n_calls * K - n_out
+    t_start = np.concatenate([t_start, np.full(pad, t_f)])
+    L_per = np.concatenate([L_per, np.zeros(pad)])  # padding periods have length 0
+    interval = np.concatenate([interval, np.full(pad, interval[-1])])
+    draws = np.stack([ln.draws for ln in lanes], axis=0)  # (n, n_int, 3)
+    amp = np.array([ln.amp for ln in lanes])
+    X = np.stack([ln.x0 for ln in lanes], axis=1)  # (10, n)
     buf = np.full((n_out + 1, STATE_SIZE, n), np.nan)
     tbuf = np.full((n_out + 1, 3, n), np.nan)
-    buf[0] = X[:, :n]
+    buf[0] = X
     for j, ln in enumerate(lanes):
-        p0 = np.concatenate([ln.draws[0], [ln.amp]])
-        tbuf[0, :, j] = np.asarray(thrust_fn(0.0, ln.x0, p0)).ravel()
-    active = np.zeros(batch, dtype=bool)
-    active[:n] = True
-    end = np.full(n, n_out, dtype=int)  # index of the last grid row of each lane
+        tbuf[0, :, j] = np.asarray(thrust_fn(0.0, ln.x0, np.concatenate([ln.draws[0], [ln.amp]]))).ravel()
+    active = np.ones(n, dtype=bool)
+    end = np.full(n, n_out, dtype=int)  # last output row of each lane before its stop event
     status = ["timeout"] * n
     reason = [f"no touchdown before t_f = {t_f} s"] * n
     touch: dict[int, tuple[float, np.ndarray, np.ndarray]] = {}
-    draws = np.stack([ln.draws for ln in lanes], axis=2) if n else np.zeros((n_int, 3, 0))  # (n_int, 3, n)
-    for q in range(n_out):
-        i = q // k
-        t0_int = i * dt_e
-        L_int = min(dt_e, t_f - t0_int)
-        Lq = L_int / k
-        t0 = t0_int + (q - i * k) * Lq
-        P[0:3, :n] = draws[i]
-        Lvec = np.where(active, Lq, 0.0)
-        Xn, Tn = Fb(np.full((1, batch), t0), X, P, Lvec[None, :])
-        Xn = np.asarray(Xn)
-        Tn = np.asarray(Tn)
-        finite = np.all(np.isfinite(Xn), axis=0)
-        for j in np.nonzero(active[:n] & ~finite)[0]:
-            status[j] = "failed"
-            reason[j] = f"integration failed: non-finite state in [{t0:.3f}, {t0 + Lq:.3f}] s"
-            end[j] = q
-            active[j] = False
-        hit = active[:n] & (Xn[2, :n] <= z_td)
-        for j in np.nonzero(hit)[0]:
-            param = P[:, j].copy()
-            t_td, x_td = _locate_touchdown(F1, X[:, j].copy(), param, t0, Lq, z_td)
-            touch[j] = (t_td, x_td, np.asarray(thrust_fn(t_td, x_td, param)).ravel())
-            status[j], reason[j] = "landed", ""
-            end[j] = q
-            active[j] = False
-        X = np.where(active[None, :], Xn, X)
-        buf[q + 1] = X[:, :n]
-        tbuf[q + 1] = Tn[:, :n]
+    for c in range(n_calls):
+        sl = slice(c * K, (c + 1) * K)
+        T0 = np.tile(t_start[sl], n)[None, :]
+        P = np.empty((PARAM_SIZE, K * n))
+        P[0:3] = draws[:, interval[sl], :].reshape(K * n, 3).T
+        P[3] = np.repeat(amp, K)
+        Lm = (np.where(active[:, None], L_per[sl][None, :], 0.0)).reshape(1, K * n)
+        Xn, Tn = Fb(X, T0, P, Lm)
+        Xn = np.asarray(Xn).reshape(STATE_SIZE, n, K)
+        Tn = np.asarray(Tn).reshape(3, n, K)
+        for j in np.nonzero(active)[0]:
+            x_prev = X[:, j]
+            for kk in range(K):
+                q = c * K + kk
+                if q >= n_out:
+                    break
+                xq = Xn[:, j, kk]
+                if not np.all(np.isfinite(xq)):
+                    status[j] = "failed"
+                    reason[j] = f"integration failed: non-finite state in [{t_start[q]:.3f}, {t_start[q] + L_per[q]:.3f}] s"
+                    end[j], active[j] = q, False
+                    break
+                if xq[2] <= z_td:
+                    param = np.concatenate([draws[j, interval[q]], [amp[j]]])
+                    t_td, x_td = _locate_touchdown(F1, x_prev.copy(), param, t_start[q], L_per[q], z_td)
+                    touch[j] = (t_td, x_td, np.asarray(thrust_fn(t_td, x_td, param)).ravel())
+                    status[j], reason[j] = "landed", ""
+                    end[j], active[j] = q, False
+                    break
+                buf[q + 1, :, j] = xq
+                tbuf[q + 1, :, j] = Tn[:, j, kk]
+                x_prev = xq
+        X = np.where(active[None, :], Xn[:, :, K - 1], X)
         if not active.any():
             break
-    tgrid = np.zeros(n_out + 1)  # row q is the end of period q - 1
-    for q in range(1, n_out + 1):
-        i = (q - 1) // k
-        r = q - i * k
-        tgrid[q] = i * dt_e + r * min(dt_e, t_f - i * dt_e) / k
+    tgrid = np.concatenate([[0.0], t_start[:n_out] + L_per[:n_out]])  # row q + 1: end of period q
     out = []
     for j in range(n):
         e = end[j]
-        if status[j] == "timeout":
-            t = tgrid[: n_out + 1]
-            Xs = buf[: n_out + 1, :, j]
-            Ts = tbuf[: n_out + 1, :, j]
-        else:
-            t = tgrid[: e + 1].copy()
-            Xs = buf[: e + 1, :, j].copy()
-            Ts = tbuf[: e + 1, :, j].copy()
-            if status[j] == "landed":
-                t_td, x_td, th = touch[j]
-                t = np.append(t, t_td)
-                Xs = np.vstack([Xs, x_td])
-                Ts = np.vstack([Ts, th])
+        t, Xs, Ts = tgrid[: e + 1].copy(), buf[: e + 1, :, j].copy(), tbuf[: e + 1, :, j].copy()
+        if status[j] == "landed":
+            t_td, x_td, th = touch[j]
+            t, Xs, Ts = np.append(t, t_td), np.vstack([Xs, x_td]), np.vstack([Ts, th])
         out.append((t, Xs, Ts, status[j], reason[j]))
     return out
 
@@ -402,7 +417,7 @@ def simulate_many(
             chunk = idxs[s : s + batch]
             wall0 = time.perf_counter()
             lanes = [_lane(law, cfgs[i], mcfg, n_int) for i in chunk]
-            runs = _run_batch(law, lanes, mcfg, steps_per_period, len(lanes))
+            runs = _run_batch(law, lanes, mcfg, steps_per_period)
             share = (time.perf_counter() - wall0) / len(chunk)
             for i, (t, Xs, Ts, st, rs) in zip(chunk, runs):
                 traj = Trajectory(
@@ -420,7 +435,7 @@ def simulate_fast(law: str, cfg: Config | None = None, *, steps_per_period: int 
     mcfg = model_config(cfg)
     _, n_int, k = _layout(mcfg, steps_per_period)
     ln = _lane(law, cfg, mcfg, n_int)
-    (t, Xs, _, st, rs), = _run_batch(law, [ln], mcfg, steps_per_period, 1)
+    (t, Xs, _, st, rs), = _run_batch(law, [ln], mcfg, steps_per_period)
     P = np.column_stack([ln.draws[np.minimum(np.maximum(np.arange(t.size) - 1, 0) // k, n_int - 1)], np.full(t.size, ln.amp)])
     traj = _trajectory(law, cfg, t, Xs, P)
     summary = summarize(law, cfg, traj, st, rs, time.perf_counter() - wall0)

@@ -1,0 +1,241 @@
+"""Benchmark of the campaign integrator against a straightforward numpy + SciPy baseline.
+
+    python benchmarks/bench_campaign.py [--states 2] [--laws ...] [--throughput-states 32]
+                                        [--campaign N] [--workers W]
+
+(a) The project's simulators on the same initial states: the campaign
+    integrator (:mod:`mss_casadi.fastsim`, compiled RK4, batched) and the CVODES
+    reference (:func:`mss_casadi.simulate.simulate`).
+(b) A baseline written here: the same closed loop with numpy guidance,
+    integrated by ``scipy.integrate.solve_ivp`` (RK45, rtol = atol = 1e-8), one
+    call per 0.1 s thrust-error hold interval (the draws are held, as in the
+    project), touchdown by a terminal event.
+
+The baseline is a deliberate numpy twin of the model, kept in this script
+only, to time what a plain implementation costs; the script checks that it
+lands where the project's simulator lands (terminal fuel, velocity, position)
+and prints the speed ratio per run and the campaign integrator's throughput.
+``--campaign N`` also times a full campaign of N states x laws x 2 cases with
+the process pool (``--workers``, default all cores).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from mss_casadi import fastsim
+from mss_casadi.campaign import CampaignConfig, run_campaign, run_config, sample_initial_states
+from mss_casadi.config import Config
+from mss_casadi.guidance import LAWS
+from mss_casadi.simulate import interval_layout, simulate, thrust_error_draws
+
+
+# ------------------------------------------------------------ numpy baseline
+class NumpyClosedLoop:
+    """The closed loop of mss_casadi.dynamics / guidance / barriers, re-written with numpy (baseline only)."""
+
+    def __init__(self, law: str, cfg: Config):
+        self.law, self.cfg = law, cfg
+        te, b = cfg.terrain, cfg.barrier
+        self.h = (0.0,) + te.heights
+        self.w = (0.0,) + te.widths
+        self.n = te.n
+        self.beta_top = math.tan(math.pi / 2 - math.radians(b.theta_top_deg))
+        self.betas = [
+            (self.w[j] - self.w[j - 1]) / (self.h[j] - self.h[j - 1]) ** (1.0 / b.lambdas[j - 1]) for j in range(1, self.n + 1)
+        ]
+        self.delta = b.vertical_margin
+        self.l1, self.l2, self.l3 = (np.array(b.l1), np.array(b.l2), np.array(b.l3))
+        self.g = np.array(cfg.planet.gravity)
+        self.a_pmax = cfg.a_pmax
+
+    def rho_h(self, rz):
+        b = self.cfg.barrier
+        for j in range(1, self.n + 1):  # the lowest band that contains r_z
+            if rz <= self.h[j]:
+                x = rz - self.h[j - 1]
+                return self.betas[j - 1] * (x ** (1.0 / b.lambdas[j - 1]) if x > 0 else 0.0) + self.w[j - 1]
+        return self.beta_top * (rz - self.h[self.n]) + self.w[self.n]
+
+    def ground(self, q):
+        return sum(self.h[j] - self.h[j - 1] for j in range(1, self.n + 1) if q >= self.w[j - 1])
+
+    def rho_z(self, r):
+        q = max(abs(r[0]), abs(r[1]))
+        if self.cfg.barrier.vertical_rule == "footprint":
+            return self.ground(q) + self.delta
+        hs, ws = self.cfg.terrain.heights + (math.inf,), self.cfg.terrain.widths + (math.inf,)
+        out = self.delta
+        for j in range(self.n):
+            last = j + 1 >= self.n
+            in_z = r[2] >= hs[j] if last else hs[j] <= r[2] <= hs[j + 1]
+            in_q = q >= ws[j] if last else ws[j] <= q <= ws[j + 1]
+            if in_z and in_q:
+                out = hs[j] + self.delta
+        return out
+
+    def a_cmd(self, t, r, v):
+        cfg, g = self.cfg, self.g
+        tgo = max(cfg.scenario.t_f - t, cfg.simulation.t_go_min)
+        zem = -(r + v * tgo + 0.5 * g * tgo**2)
+        zev = -(v + g * tgo)
+        a = 6.0 / tgo**2 * zem - 2.0 / tgo * zev
+        if self.law == "ogl":
+            return a
+        rz_bar = self.rho_z(r)
+        if self.law == "aug-osg":
+            o = cfg.aug_osg
+            hh, u = r[2] - rz_bar, o.d**2 / 3.0
+            a = a + np.array([0.0, 0.0, o.c * (hh * hh - u) * tgo**2 / (24.0 * (hh * hh + u) ** 2)])
+            s2 = v + 2.0 / tgo * r
+            return a - o.phi * np.clip(s2 / o.eps, -1.0, 1.0)
+        rh = self.rho_h(r[2])
+        sx, sy = (1.0 if r[0] >= 0 else -1.0), (1.0 if r[1] >= 0 else -1.0)
+        d = np.array([r[0] - sx * rh, r[1] - sy * rh, r[2] - rz_bar])
+        den = d * d + self.l1
+        p = self.l2 * self.l3 * d * np.exp(-self.l2 / den) / den**2
+        a = a + p * tgo**2 / 12.0
+        if self.law == "mss-otalg":
+            m = cfg.mss
+            s2 = v + m.Lambda / tgo * r
+            phi = m.k1 * np.abs(p) * tgo**2 / 12.0 + m.k2 * self.a_pmax
+            a = a - phi * np.clip(s2 / m.eps, -1.0, 1.0)
+        return a
+
+    def rhs(self, t, x, err, amp):
+        cfg, veh = self.cfg, self.cfg.vehicle
+        r, v, m, a = x[0:3], x[3:6], x[6], x[7:10]
+        cmd = self.a_cmd(t, r, v)
+        act = a if veh.lag else cmd
+        T = m * act
+        if veh.clip:
+            T = T * min(1.0, veh.t_max / math.sqrt(T @ T + 1e-300))
+        T = T * (1.0 + err)
+        ap = amp * T / m * math.sin(cfg.scenario.perturbation_omega * t)
+        out = np.empty(10)
+        out[0:3] = v
+        out[3:6] = T / m + self.g + ap
+        out[6] = -math.sqrt(T @ T + 1e-300) / (veh.isp * cfg.planet.g_e)
+        out[7:10] = (cmd - a) / veh.tau if veh.lag else 0.0
+        return out
+
+    def run(self):
+        """Terminal (t, x, status) of one flight, interval by interval with solve_ivp RK45."""
+        cfg = self.cfg
+        sc = cfg.scenario
+        dt_e, n_int, _ = interval_layout(cfg)
+        draws = thrust_error_draws(cfg, n_int)
+        amp = sc.perturbation_amplitude if sc.perturbation else 0.0
+        z_td = cfg.simulation.touchdown_altitude
+        r0, v0 = np.array(sc.r0), np.array(sc.v0)
+        x = np.concatenate([r0, v0, [cfg.vehicle.m0], self.a_cmd(0.0, r0, v0)])
+        t = 0.0
+
+        def touchdown(t, x, err, amp):
+            return x[2] - z_td
+
+        touchdown.terminal, touchdown.direction = True, -1
+        for i in range(n_int):
+            t0 = i * dt_e
+            t1 = min(t0 + dt_e, sc.t_f)
+            sol = solve_ivp(self.rhs, (t0, t1), x, method="RK45", rtol=1e-8, atol=1e-8,
+                            events=touchdown, args=(draws[i], amp))  # fmt: skip
+            if sol.status == 1:
+                return float(sol.t_events[0][0]), sol.y_events[0][0], "landed"
+            if sol.status < 0:
+                return float(sol.t[-1]), sol.y[:, -1], "failed"
+            t, x = float(sol.t[-1]), sol.y[:, -1]
+        return t, x, "timeout"
+
+
+# ------------------------------------------------------------------- main
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--states", type=int, default=2, help="initial states for the baseline comparison (default 2)")
+    ap.add_argument("--laws", default=",".join(LAWS), help="comma-separated laws (default all)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--throughput-states", type=int, default=32, help="states per law for the throughput (default 32)")
+    ap.add_argument("--campaign", type=int, default=0, metavar="N", help="also time a full campaign of N states")
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    args = ap.parse_args(argv)
+    laws = [x for x in args.laws.split(",") if x]
+
+    cc = CampaignConfig(n=max(args.states, args.throughput_states), seed=args.seed, laws=tuple(laws))
+    states, _ = sample_initial_states(cc)
+    cfgs = [run_config(cc, st, "perturbed" if i % 2 else "zero") for i, st in enumerate(states)]
+    compiled = all(fastsim.integrator_compiled(law, Config()) for law in laws)  # builds (and compiles once)
+    print(f"campaign integrator: RK4, {fastsim.DEFAULT_STEPS_PER_PERIOD} steps per 0.1 s, "
+          f"{'compiled C' if compiled else 'CasADi virtual machine (no compiler)'}")  # fmt: skip
+
+    print("\n(1) per run, the same states: baseline (numpy + solve_ivp RK45 1e-8) vs the project's simulators")
+    print(f"{'law':>10} {'state':>5} {'baseline s':>11} {'cvodes s':>9} {'fast s':>8} "
+          f"{'|dfuel| kg':>10} {'|dv| m/s':>9} {'|dr| m':>9}  status")  # fmt: skip
+    t_base = t_fast = t_cv = 0.0
+    runs = 0
+    worst = [0.0, 0.0, 0.0]
+    ok = True
+    for law in laws:
+        for i, cfg in enumerate(cfgs[: args.states]):
+            t0 = time.perf_counter()
+            tb, xb, stb = NumpyClosedLoop(law, cfg).run()
+            tb_wall = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            cv = simulate(law, cfg).summary
+            cv_wall = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            fs = fastsim.simulate_many(law, [cfg])[0]
+            f_wall = time.perf_counter() - t0
+            dfuel = abs((cfg.vehicle.m0 - xb[6]) - fs.fuel_used_kg)
+            dv = float(np.max(np.abs(xb[3:6] - np.array(fs.final_velocity_mps))))
+            dr = float(np.max(np.abs(xb[0:3] - np.array(fs.final_position_m))))
+            worst = [max(worst[0], dfuel), max(worst[1], dv), max(worst[2], dr)]
+            agree = stb == fs.status == cv.status and dfuel < 0.01 and dv < 1e-3 and dr < 1e-3
+            ok &= agree
+            print(f"{law:>10} {i:>5} {tb_wall:>11.3f} {cv_wall:>9.3f} {f_wall:>8.3f} "
+                  f"{dfuel:>10.2e} {dv:>9.2e} {dr:>9.2e}  {stb}/{fs.status}{'' if agree else '  DISAGREE'}")  # fmt: skip
+            t_base += tb_wall
+            t_cv += cv_wall
+            t_fast += f_wall
+            runs += 1
+    print(f"terminal agreement baseline vs campaign integrator (tolerances 0.01 kg, 1e-3 m/s, 1e-3 m): "
+          f"{'OK' if ok else 'FAILED'}; worst |dfuel| {worst[0]:.2e} kg, |dv| {worst[1]:.2e} m/s, |dr| {worst[2]:.2e} m")  # fmt: skip
+
+    print(f"\n(2) campaign integrator batched: {args.throughput_states} states per law, one process")
+    n_thr = 0
+    t0 = time.perf_counter()
+    for law in laws:
+        fastsim.simulate_many(law, cfgs[: args.throughput_states], batch=fastsim.DEFAULT_BATCH)
+        n_thr += args.throughput_states
+    t_thr = time.perf_counter() - t0
+    per_run_batched = t_thr / n_thr
+    print(f"{n_thr} runs in {t_thr:.2f} s: {n_thr / t_thr:.1f} runs/s per process ({per_run_batched * 1e3:.1f} ms/run)")
+
+    print("\n(3) speed per run")
+    print(f"baseline            {t_base / runs:8.3f} s/run")
+    print(f"CVODES (reference)  {t_cv / runs:8.3f} s/run   ratio baseline/CVODES {t_base / t_cv:6.1f}x")
+    print(f"fast, one run/call  {t_fast / runs:8.3f} s/run   ratio baseline/fast   {t_base / t_fast:6.1f}x")
+    print(f"fast, batched       {per_run_batched:8.4f} s/run   ratio baseline/fast   "
+          f"{t_base / runs / per_run_batched:6.1f}x")  # fmt: skip
+
+    if args.campaign:
+        cc_full = CampaignConfig(n=args.campaign, seed=args.seed, laws=tuple(laws))
+        n_runs = args.campaign * len(laws) * 2
+        print(f"\n(4) full campaign: {args.campaign} states x {len(laws)} laws x 2 cases = {n_runs} runs, "
+              f"{args.workers} workers, thrust error on")  # fmt: skip
+        t0 = time.perf_counter()
+        res = run_campaign(cc_full, None, workers=args.workers, progress=True)
+        wall = time.perf_counter() - t0
+        fails = sum(r["status"] == "failed" for r in res.rows)
+        print(f"{len(res.rows)} runs in {wall:.1f} s wall ({len(res.rows) / wall:.1f} runs/s), {fails} failed")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
