@@ -1,0 +1,97 @@
+"""``mss-casadi gap``: fuel-optimality gap of every law against the lossless-convexification reference.
+
+For the nominal state and the first N Monte Carlo states: the reference fuel
+at t_f = 100 s and at the optimal t_f (open-loop optimum of the nominal model:
+no lag, no thrust error, no perturbation) and each law's gap, fuel / optimal
+fuel - 1, in both campaign cases (the laws fly the campaign's closed loop).
+Law runs come from the Monte Carlo store (the same file as ``mss-casadi
+montecarlo``); missing runs are computed by the campaign's runner and added
+to it, and the references are kept in the table ``gap_references`` of the
+same file, so an interrupted study resumes. Writes ``gap_table.md/.csv``,
+``gap_runs.csv``, ``gap_distribution.png/.pdf`` and
+``gap_nominal_trajectories.png/.pdf`` into the output folder.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..campaign import DEFAULT_DISPERSION, DISPERSIONS, CampaignConfig
+from ..config import Config, load_config
+from ..errors import ConfigError
+from ..gap import REFERENCE_TERRAIN, GapConfig, run_gap_study, table_markdown, write_tables
+from .common import figures_dir, print_json
+
+__all__ = ["add_parser", "run", "gap_config_from_args", "store_path"]
+
+#: --quick: this many Monte Carlo states.
+QUICK_N = 10
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("gap", help="fuel-optimality gap of the laws against the convex reference", description=__doc__)
+    p.add_argument("--n", type=int, help="number of Monte Carlo states (default 300; --quick: 10)")
+    p.add_argument("--seed", type=int, default=0, help="campaign seed (default 0)")
+    p.add_argument("--dispersion", choices=DISPERSIONS, default=DEFAULT_DISPERSION,
+                   help=f"reading of Table 1's SD row (default {DEFAULT_DISPERSION}); must match the store's campaign")
+    p.add_argument("--config", metavar="FILE", help="TOML configuration file (model and scenario)")
+    p.add_argument("--store", metavar="FILE",
+                   help="SQLite store of the campaign (default: the montecarlo command's, results/montecarlo-<id>.sqlite)")
+    p.add_argument("--workers", type=int, help="processes (default: all cores; 0: run in this process)")
+    p.add_argument("--terrain", choices=REFERENCE_TERRAIN, default="exact",
+                   help="reference terrain: exact (terrain-avoiding optimum, default) or none (terrain-free bound)")
+    p.add_argument("--nodes", type=int, default=100, metavar="N", help="intervals of the reference (default 100)")
+    p.add_argument("--solver", default="CLARABEL", metavar="NAME", help="cvxpy solver (default CLARABEL)")
+    p.add_argument("--out", metavar="DIR", help="output folder for figures and tables (default figures/)")
+    p.add_argument("--no-figures", action="store_true", help="write the tables but not the figures")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--quick", action="store_true", help=f"a short study: {QUICK_N} states (unless --n is given)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    p.set_defaults(func=run)
+
+
+def gap_config_from_args(args) -> GapConfig:
+    n = args.n if args.n is not None else (QUICK_N if args.quick else 300)
+    base = load_config(args.config) if args.config else Config()
+    ccfg = CampaignConfig(n=n, seed=args.seed, dispersion=args.dispersion, base=base)
+    return GapConfig(campaign=ccfg, n_nodes=args.nodes, solver=args.solver, terrain=args.terrain)
+
+
+def store_path(args, ccfg: CampaignConfig) -> Path:
+    """--store, or the montecarlo command's default store of this campaign."""
+    if args.store:
+        return Path(args.store)
+    try:
+        from .montecarlo import default_store
+    except ImportError:  # the montecarlo command is optional
+        return Path("results") / f"montecarlo-{ccfg.campaign_id}.sqlite"
+    return Path(default_store(ccfg))
+
+
+def run(args) -> int:
+    if args.workers is not None and args.workers < 0:
+        raise ConfigError(f"--workers {args.workers} must be >= 0 (0 runs in this process); e.g. --workers 2")
+    gcfg = gap_config_from_args(args)
+    store = store_path(args, gcfg.campaign)
+    out = figures_dir(args.out)
+    study = run_gap_study(gcfg, store, workers=args.workers, progress=not args.no_progress)
+    from ..plotting.common import LAW_LABELS
+
+    files = write_tables(study, out, LAW_LABELS)
+    if not args.no_figures:
+        from ..plotting.gap import write_figures
+
+        files += write_figures(study, out)
+    if args.json:
+        d = study.to_dict()
+        d["store"] = str(store)
+        d["files"] = [str(f) for f in files]
+        print_json(d)
+        return 0
+    t = study.timings
+    print(f"campaign {gcfg.campaign.campaign_id}: n = {gcfg.campaign.n}, seed = {gcfg.campaign.seed}; store {store}")
+    print(f"law runs: {t['law_runs_computed']} run now ({t['law_runs_s']:.1f} s); references: "
+          f"{t['references_computed']} states solved now ({t['references_s']:.1f} s); total {t['total_s']:.1f} s\n")
+    print(table_markdown(study, LAW_LABELS))
+    print("wrote " + ", ".join(str(f) for f in files))
+    return 0

@@ -1,0 +1,217 @@
+"""Tests of the fuel-optimality gap study (mss_casadi.gap) and its command."""
+
+from __future__ import annotations
+
+import json
+import math
+import sqlite3
+
+import numpy as np
+import pytest
+
+from mss_casadi.campaign import CampaignConfig, sample_initial_states
+from mss_casadi.cli import main
+from mss_casadi.config import Config
+from mss_casadi.errors import ConfigError
+from mss_casadi.gap import (
+    NOMINAL_INDEX,
+    GapConfig,
+    ReferenceCache,
+    gap_row,
+    reference_problem,
+    run_gap_study,
+    run_references,
+    state_references,
+    table_csv,
+    table_markdown,
+    write_tables,
+)
+from mss_casadi.guidance import LAWS
+from mss_casadi.simulate import simulate
+from mss_casadi.store import RunStore
+
+SMALL = CampaignConfig(n=3, seed=0, laws=("mss-otalg", "otalg"), cases=("zero",))
+
+
+@pytest.fixture(scope="module")
+def small_study(tmp_path_factory):
+    store = tmp_path_factory.mktemp("gap") / "store.sqlite"
+    gcfg = GapConfig(campaign=SMALL, n_nodes=50)
+    # an "interrupted" study: the references of the first two states only
+    states, _ = sample_initial_states(SMALL)
+    _, computed = run_references(gcfg, [(s.r0, s.v0) for s in states[:2]], store, workers=0, progress=False)
+    assert computed == 2
+    study = run_gap_study(gcfg, store, workers=0, progress=False)
+    return gcfg, store, study
+
+
+def test_reference_never_uses_more_fuel_than_a_law():
+    """For every run that lands at the target (no terrain crossing, horizontal miss < 1 m) at t_td:
+    fuel(law) >= reference(t_f = t_td) >= reference(optimal t_f).
+
+    The laws fly with lag and thrust error (a_p = 0); the reference is the
+    open-loop optimum of the nominal model. A law touching down before t_f is
+    compared at its own touchdown time, the problem it actually solved.
+    """
+    gcfg = GapConfig(n_nodes=100, terrain="none")  # terrain-free: a lower bound of every terrain variant
+    prob = reference_problem(gcfg, "none")
+    base = Config()
+    states, _ = sample_initial_states(CampaignConfig(n=3, seed=0))
+    cases = [(base.scenario.r0, base.scenario.v0)] + [(s.r0, s.v0) for s in states[:3]]
+    compared = 0
+    for r0, v0 in cases:
+        free = prob.solve_free_tf(r0, v0, verify=False)
+        assert free.ok, free.reason
+        for law in LAWS:
+            s = simulate(law, base.with_(scenario={"r0": r0, "v0": v0})).summary
+            if s.status != "landed" or s.terrain_violated or s.horizontal_miss_m > 1.0:
+                continue
+            ref = prob.solve(r0, v0, None, s.touchdown_time_s, verify=False)
+            assert ref.ok, ref.reason
+            assert ref.fuel_used_kg < s.fuel_used_kg, (law, r0)
+            assert free.fuel_used_kg <= ref.fuel_used_kg + 1e-3
+            compared += 1
+    # MSS-OTALG, aug. OSG and OTALG land at the target from every one of these states
+    assert compared >= 3 * len(cases)
+
+
+def test_gap_row_arithmetic():
+    refs = {"fixed": {"status": "optimal", "fuel_used_kg": 300.0, "tf_s": 100.0},
+            "free": {"status": "optimal", "fuel_used_kg": 250.0, "tf_s": 40.0, "terrain_active": True}}
+    run = {"status": "landed", "fuel_used_kg": 330.0, "touchdown_time_s": 98.5, "horizontal_miss_m": 0.1}
+    row = gap_row("otalg", "zero", 3, run, refs, 100.0)
+    assert row["gap_tf"] == pytest.approx(330.0 / 300.0 - 1.0)
+    assert row["gap_opt"] == pytest.approx(330.0 / 250.0 - 1.0)
+    assert row["early"] and row["terrain_active"] and row["tf_opt_s"] == 40.0
+    failed = gap_row("otalg", "zero", 3, dict(run, status="timeout"), refs, 100.0)
+    assert math.isnan(failed["gap_tf"]) and math.isnan(failed["gap_opt"])
+    infeasible = dict(refs, fixed={"status": "infeasible", "fuel_used_kg": None})
+    row = gap_row("otalg", "zero", 3, run, infeasible, 100.0)
+    assert math.isnan(row["gap_tf"]) and math.isfinite(row["gap_opt"])
+
+
+def test_study_rows_match_store_and_references(small_study):
+    gcfg, store, study = small_study
+    laws, cases = SMALL.laws, SMALL.cases
+    assert len(study.rows) == len(laws) * len(cases) * (SMALL.n + 1)
+    assert study.timings["references_computed"] == 1  # the other two were kept from the interrupted run
+    with RunStore(store, SMALL) as rs:
+        stored = {(r["law"], r["case"], r["idx"]): r for r in rs.rows()}
+    assert len(stored) == len(laws) * len(cases) * SMALL.n
+    for row in study.rows:
+        if row["idx"] == NOMINAL_INDEX:
+            continue
+        run = stored[(row["law"], row["case"], row["idx"])]
+        assert row["fuel_used_kg"] == run["fuel_used_kg"]
+        ref = study.references[row["idx"]]
+        assert row["gap_tf"] == pytest.approx(run["fuel_used_kg"] / ref["fixed"]["fuel_used_kg"] - 1.0, rel=1e-12)
+        assert row["gap_opt"] == pytest.approx(run["fuel_used_kg"] / ref["free"]["fuel_used_kg"] - 1.0, rel=1e-12)
+        # the fuel-optimal t_f beats t_f = 100 s, and both solves satisfy the lossless condition
+        assert ref["free"]["fuel_used_kg"] <= ref["fixed"]["fuel_used_kg"] + 1e-3
+        assert ref["free"]["tf_s"] < gcfg.tf
+        for kind in ("fixed", "free"):
+            assert ref[kind]["status"] == "optimal" and ref[kind]["lossless_gap"] < 1e-6
+            assert ref[kind]["converged"] and ref[kind]["node_clearance_m"] >= -1e-3
+    # the nominal row uses the CVODES run of the nominal study
+    nom = next(r for r in study.rows if r["idx"] == NOMINAL_INDEX and r["law"] == "mss-otalg")
+    assert nom["fuel_used_kg"] == pytest.approx(simulate("mss-otalg", Config()).summary.fuel_used_kg, abs=1e-9)
+    with sqlite3.connect(store) as db:
+        assert db.execute("SELECT COUNT(*) FROM gap_references").fetchone()[0] == SMALL.n
+
+
+def test_study_resumes_without_recomputing(small_study):
+    gcfg, store, study = small_study
+    again = run_gap_study(gcfg, store, workers=0, progress=False)
+    assert again.timings["law_runs_computed"] == 0 and again.timings["references_computed"] == 0
+    assert json.dumps(again.table()) == json.dumps(study.table())
+
+
+def test_tables_and_figures(small_study, tmp_path):
+    _, _, study = small_study
+    md = table_markdown(study)
+    assert "mss-otalg" in md and "otalg" in md and "a_p = 0" in md
+    assert f"{study.nominal_references['fixed']['fuel_used_kg']:.3f}" in md
+    assert len(table_csv(study).strip().splitlines()) == 1 + len(SMALL.laws) * len(SMALL.cases)
+    files = write_tables(study, tmp_path)
+    from mss_casadi.plotting.gap import write_figures
+
+    files += write_figures(study, tmp_path)
+    names = {f.name for f in files}
+    for stem in ("gap_distribution", "gap_nominal_trajectories"):
+        assert {stem + ".png", stem + ".pdf"} <= names
+    assert all(f.stat().st_size > 0 for f in files)
+    json.dumps(study.to_dict(), default=float)
+
+
+def test_terrain_active_reference_uses_exact_variant():
+    # just above the top step, falling: the terrain-free optimum cuts the step corner
+    gcfg = GapConfig(campaign=CampaignConfig(n=1, base=Config().with_(scenario={"t_f": 60.0})), n_nodes=50)
+    r0, v0 = (1100.0, 0.0, 1020.0), (-60.0, 0.0, -24.0)
+    ref = state_references(gcfg, r0, v0, kinds=("fixed",))["fixed"]
+    free_bound = state_references(gcfg.with_(terrain="none"), r0, v0, kinds=("fixed",))["fixed"]
+    assert ref["status"] == "optimal" and ref["terrain_active"] and ref["terrain_mode"] == "exact"
+    assert ref["node_clearance_m"] >= -1e-6
+    assert not free_bound["terrain_active"] and free_bound["node_clearance_m"] < -0.1
+    assert ref["fuel_used_kg"] > free_bound["fuel_used_kg"]
+
+
+@pytest.mark.parametrize(
+    "kwargs, fragment",
+    [
+        (dict(terrain="convex"), "terrain"),
+        (dict(n_nodes=1), "n_nodes"),
+        (dict(campaign="paper"), "CampaignConfig"),
+    ],
+)
+def test_bad_gap_config(kwargs, fragment):
+    with pytest.raises(ConfigError, match=fragment):
+        GapConfig(**kwargs)
+
+
+def test_bad_store_and_workers(tmp_path):
+    junk = tmp_path / "junk.sqlite"
+    junk.write_bytes(b"this is not a database" * 100)
+    with pytest.raises(ConfigError, match="SQLite"):
+        ReferenceCache(junk)
+    with pytest.raises(ConfigError, match="workers"):
+        run_references(GapConfig(), [], None, workers=-1)
+    with pytest.raises(ConfigError, match="kind"):
+        state_references(GapConfig(n_nodes=10), (0.0, 0.0, 100.0), (0.0, 0.0, 0.0), kinds=("median",))
+
+
+@pytest.mark.parametrize(
+    "argv, fragment",
+    [
+        (["gap", "--workers", "-1"], "--workers"),
+        (["gap", "--n", "0", "--store", "x.sqlite"], "n = 0"),
+        (["gap", "--nodes", "1", "--quick"], "n_nodes"),
+        (["gap", "--dispersion", "variance", "--n", "1", "--store", "STORE"], "belongs to campaign"),
+    ],
+)
+def test_gap_cli_bad_input(argv, fragment, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    if "STORE" in argv:  # a store of another campaign (dispersion "sd") given to a "variance" study
+        RunStore(tmp_path / "other.sqlite", CampaignConfig(n=1)).close()
+        argv = [str(tmp_path / "other.sqlite") if a == "STORE" else a for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and fragment in err
+
+
+def test_gap_cli_rejects_unknown_terrain(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["gap", "--terrain", "convex"])
+    assert exc.value.code == 2 and "invalid choice" in capsys.readouterr().err
+
+
+def test_gap_cli_json(tmp_path, capsys):
+    store = tmp_path / "s.sqlite"
+    argv = ["gap", "--n", "2", "--seed", "0", "--store", str(store), "--workers", "0", "--nodes", "50",
+            "--out", str(tmp_path / "fig"), "--no-progress", "--json", "--no-figures"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["n"] == 2 and len(out["table"]) == len(LAWS) * 2
+    assert out["nominal_reference"]["fixed"]["fuel_used_kg"] > out["nominal_reference"]["free"]["fuel_used_kg"]
+    assert (tmp_path / "fig" / "gap_table.md").exists() and store.exists()
+    assert np.isfinite(out["table"][0]["gap_tf"]["mean"])
+
