@@ -55,7 +55,7 @@ import casadi as ca
 import numpy as np
 
 from .barriers import terrain_model
-from .config import NOMINAL_R0, NOMINAL_V0, Config, config_to_toml
+from .config import Config, config_to_toml
 from .errors import ConfigError
 from .fastsim import DEFAULT_BATCH, DEFAULT_STEPS_PER_PERIOD, simulate_many
 from .guidance import LAWS
@@ -118,6 +118,16 @@ def _positive_int(name: str, value, example) -> int:
     return int(value)
 
 
+#: Scenario fields set per run (excluded from the campaign id).
+_PER_RUN_FIELDS = ("r0", "v0", "seed", "perturbation")
+
+
+def _model_toml(cfg: Config) -> str:
+    """TOML of ``cfg`` without the per-run scenario fields."""
+    lines = [ln for ln in config_to_toml(cfg).splitlines() if ln.split(" = ")[0] not in _PER_RUN_FIELDS]
+    return "\n".join(lines)
+
+
 @dataclass(frozen=True)
 class CampaignConfig:
     """One Monte Carlo campaign. ``n``, ``laws`` and ``cases`` select runs; the rest defines them."""
@@ -157,11 +167,6 @@ class CampaignConfig:
         )
         if not isinstance(self.base, Config):
             raise ConfigError(f"base = {self.base!r} must be a mss_casadi.config.Config")
-        object.__setattr__(
-            self,
-            "base",
-            self.base.with_(scenario={"r0": NOMINAL_R0, "v0": NOMINAL_V0, "seed": 0, "perturbation": False}),
-        )
 
     @property
     def spread(self) -> tuple[float, ...]:
@@ -180,7 +185,7 @@ class CampaignConfig:
             "sampling": SAMPLING_RULE,
             "integrator": self.integrator,
             "steps_per_period": self.steps_per_period if self.integrator == "fast" else None,
-            "config": config_to_toml(self.base),
+            "config": _model_toml(self.base),
         }
 
     @property

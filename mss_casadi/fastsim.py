@@ -17,9 +17,11 @@ same model, ``f(t, x, p)`` of :func:`mss_casadi.dynamics.closed_loop_functions`:
   load the cached library. Without a compiler (or with
   ``MSS_CASADI_NO_COMPILE=1``) the same function runs in CasADi's virtual
   machine, slower but with the same model.
-* Touchdown is detected on the output grid exactly as :func:`simulate` does;
-  the crossing is then located by replaying the last period step by step and a
-  Newton iteration on the length of the last RK4 step.
+* Ten output periods are integrated per call (``mapaccum`` around the
+  compiled period function, so the arithmetic is that of one period at a
+  time). Touchdown is detected on the output grid exactly as :func:`simulate`
+  does, and located by a safeguarded Newton iteration on the length of the
+  last period (whose n RK4 steps shrink with it).
 * The terminal summary is :func:`mss_casadi.simulate.summarize` of the output
   grid, the same function the reference uses.
 
@@ -27,7 +29,9 @@ Step stability: the stiffest part of the loop is the thruster lag
 (-1/tau = -18 1/s) and, near touchdown, the ZEM/ZEV gains 6/t_go^2 and 4/t_go
 (t_go ~ 0.15 s at a typical touchdown, about 270 1/s^2 and 27 1/s); with
 h = 5 ms, h |lambda| stays below 0.5, well inside RK4's stability region
-(2.78 on the real axis). tests/test_fastsim.py checks the terminal summary
+(2.78 on the real axis); the t_go floor (0.01 s) is reached only by runs
+that miss the ground before t_f, where the thrust clip bounds the command.
+tests/test_fastsim.py checks the terminal summary
 against CVODES at tight tolerance for every law.
 """
 
@@ -50,7 +54,7 @@ from typing import Sequence
 import casadi as ca
 import numpy as np
 
-from .config import NOMINAL_R0, NOMINAL_V0, Config
+from .config import Config
 from .dynamics import PARAM_SIZE, STATE_SIZE, closed_loop_functions
 from .errors import ConfigError
 from .guidance import check_law, guidance_function
@@ -78,6 +82,9 @@ __all__ = [
     "simulate_many",
 ]
 
+#: Placeholder initial state of the shared model: above the landing site, valid for any terrain.
+MODEL_R0 = (0.0, 0.0, 2500.0)
+MODEL_V0 = (0.0, 0.0, 0.0)
 #: RK4 steps per output period (0.1 s by default): h = 5 ms.
 DEFAULT_STEPS_PER_PERIOD = 20
 #: Runs integrated together by one mapped call.
@@ -94,9 +101,7 @@ def model_config(cfg: Config) -> Config:
     draws, perturbation amplitude), so every run of a campaign shares one
     compiled model: this is the cache key of the compiled functions.
     """
-    return cfg.with_(
-        scenario={"r0": NOMINAL_R0, "v0": NOMINAL_V0, "seed": 0, "perturbation": False, "thrust_error": True}
-    )
+    return cfg.with_(scenario={"r0": MODEL_R0, "v0": MODEL_V0, "seed": 0, "perturbation": False, "thrust_error": True})
 
 
 def rk4_step_function(law: str, cfg: Config) -> ca.Function:
@@ -213,7 +218,7 @@ def _model_functions(law: str, mcfg: Config, n_steps: int):
     return Fc, compiled, _thrust_function(law, mcfg)
 
 
-def integrator_compiled(law: str, cfg: Config, steps_per_period: int = None) -> bool:
+def integrator_compiled(law: str, cfg: Config, steps_per_period: int | None = None) -> bool:
     """True when the campaign integrator of ``law`` under ``cfg`` runs as compiled C code."""
     with _BUILD_LOCK:
         return _model_functions(law, model_config(cfg), steps_per_period or DEFAULT_STEPS_PER_PERIOD)[1]

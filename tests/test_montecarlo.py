@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 import signal
 import sqlite3
 import subprocess
@@ -135,12 +136,16 @@ def test_dask_local_cluster_gives_identical_rows(serial, tmp_path):
     assert _same(res.rows, serial.rows)
 
 
-def test_kill_and_resume_gives_the_rows_of_an_uninterrupted_run(serial, tmp_path):
+@pytest.mark.parametrize("sig, status", [(signal.SIGKILL, -signal.SIGKILL), (signal.SIGINT, 130)])
+def test_kill_and_resume_gives_the_rows_of_an_uninterrupted_run(serial, tmp_path, sig, status):
+    """SIGKILL (a killed process) and SIGINT to the process group (Ctrl-C) part-way, then resume."""
     store = tmp_path / "killed.sqlite"
     argv = ["montecarlo", "--n", str(N), "--seed", str(SMALL.seed), "--workers", "0", "--chunk", "1",
             "--store", str(store), "--out", str(tmp_path), "--no-figures", "--no-progress"]  # fmt: skip
     code = f"import sys; from mss_casadi.cli import main; sys.exit(main({argv!r}))"
-    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True
+    )
     stored = 0
     deadline = time.monotonic() + 120
     try:
@@ -155,9 +160,12 @@ def test_kill_and_resume_gives_the_rows_of_an_uninterrupted_run(serial, tmp_path
                     break
             time.sleep(0.02)
     finally:
-        proc.send_signal(signal.SIGKILL)
-        proc.wait()
-    assert proc.returncode == -signal.SIGKILL, "the campaign finished before it could be killed"
+        if proc.poll() is None:
+            os.killpg(proc.pid, sig)
+        err = proc.communicate(timeout=60)[1].decode()
+    assert proc.returncode == status, f"the campaign was not interrupted as expected: {err[-300:]}"
+    if sig == signal.SIGINT:
+        assert "interrupted; finished results are kept" in err and "Traceback" not in err
     with RunStore(store, SMALL) as st:
         kept = st.count()
     assert 8 <= kept < len(serial.rows)
