@@ -7,16 +7,18 @@ same model, ``f(t, x, p)`` of :func:`mss_casadi.dynamics.closed_loop_functions`:
 * The step ``h`` divides the output period (``simulation.output_dt``, which
   divides the 0.1 s thrust-error hold interval), so every step sees one
   thrust-error draw and the output grid is the one :func:`simulate` uses.
-* One output period (``n`` RK4 steps, ``f`` inlined) is one SX function,
-  mapped over a batch of runs (:meth:`casadi.Function.map`); each lane is
-  independent arithmetic, so a run gives the same bits in any batch, on any
-  executor. Finished lanes continue with step length 0 (state frozen).
-* The mapped function is turned into C by CasADi's code generator and compiled
-  once with the system C compiler into a shared library cached on disk
-  (``MSS_CASADI_CACHE``, default ``~/.cache/mss-casadi``); worker processes
+* One output period (``n`` RK4 steps, ``f`` inlined) is one SX function. It
+  is turned into C by CasADi's code generator and compiled once with the
+  system C compiler (flags: -O2, no fast-math, no FMA contraction) into a
+  shared library cached on disk (``MSS_CASADI_CACHE``, default
+  ``~/.cache/mss-casadi``, named by a hash of the source); worker processes
   load the cached library. Without a compiler (or with
   ``MSS_CASADI_NO_COMPILE=1``) the same function runs in CasADi's virtual
   machine, slower but with the same model.
+* The period function is mapped over a batch of runs
+  (:meth:`casadi.Function.map`); each lane is independent arithmetic, so a
+  run gives the same bits in any batch, on any executor. Finished lanes
+  continue with step length 0 (state frozen).
 * Ten output periods are integrated per call (``mapaccum`` around the
   compiled period function, so the arithmetic is that of one period at a
   time). Touchdown is detected on the output grid exactly as :func:`simulate`
@@ -31,8 +33,9 @@ Step stability: the stiffest part of the loop is the thruster lag
 h = 5 ms, h |lambda| stays below 0.5, well inside RK4's stability region
 (2.78 on the real axis); the t_go floor (0.01 s) is reached only by runs
 that miss the ground before t_f, where the thrust clip bounds the command.
-tests/test_fastsim.py checks the terminal summary
-against CVODES at tight tolerance for every law.
+tests/test_fastsim.py checks the terminal summary against CVODES (fuel
+within 0.01 kg, velocity 1e-3 m/s, miss 1e-3 m) for every law; measured
+differences are about 1e-3 kg, 2e-4 m/s and 1e-6 m.
 """
 
 from __future__ import annotations
@@ -268,7 +271,9 @@ class _Lane:
 def _lane(law: str, cfg: Config, mcfg: Config, n_int: int) -> _Lane:
     sc = cfg.scenario
     # dynamics.initial_state, with the guidance function of the shared model (cached once per campaign)
-    a0 = guidance_function(law, mcfg)(0.0, ca.DM(sc.r0), ca.DM(sc.v0), cfg.vehicle.m0)[0]
+    with _BUILD_LOCK:
+        law_fn = guidance_function(law, mcfg)
+    a0 = law_fn(0.0, ca.DM(sc.r0), ca.DM(sc.v0), cfg.vehicle.m0)[0]
     x0 = np.concatenate([sc.r0, sc.v0, [cfg.vehicle.m0], np.asarray(a0, dtype=float).ravel()])
     return _Lane(
         cfg=cfg,

@@ -32,7 +32,7 @@ def plot_landing_dispersion(rows: Sequence[dict], case: str, laws: Sequence[str]
         data = [_values(rows, law, case, q) for law in laws]
         keep = [i for i, d in enumerate(data) if d.size]
         if keep:
-            bp = ax.boxplot([data[i] for i in keep], patch_artist=True, widths=0.6)
+            bp = ax.boxplot([data[i] for i in keep], patch_artist=True, widths=0.6, medianprops={"color": "k"})
             for patch, i in zip(bp["boxes"], keep):
                 patch.set_facecolor(LAW_COLORS.get(laws[i], "0.7"))
                 patch.set_alpha(0.6)
