@@ -114,10 +114,12 @@ NOMINAL_INDEX = -1
 TRAJECTORY_LAWS = ("mss-otalg", "aug-osg", "otalg")
 #: A reference cleared the terrain when its lowest node is at least this far above it [m].
 _CLEARANCE_TOL = -1e-3
+#: Width of the final t_f interval of the exact-terrain free-t_f search [s] (fuel is flat at the optimum).
+_EXACT_TF_TOL = 0.25
 #: Touchdown this long before t_f counts as "early" in the table [s].
 EARLY_TOUCHDOWN_S = 1.0
 #: Version of the reference computation (part of every cache key).
-_REFERENCE_RULE = "lcvx-gap-v1"
+_REFERENCE_RULE = "lcvx-gap-v2"
 
 
 @dataclass(frozen=True)
@@ -196,7 +198,8 @@ def _node_clearance(res: LCVXResult, gcfg: GapConfig) -> float:
 
 
 def _payload(res: LCVXResult, terrain_active: bool, clearance: float) -> dict:
-    d = {k: res.to_dict()[k] for k in ("status", "reason", "fuel_used_kg", "tf_s", "max_thrust_n", "lossless_gap",
+    full = res.to_dict()
+    d = {k: full[k] for k in ("status", "reason", "fuel_used_kg", "tf_s", "max_thrust_n", "lossless_gap",
                                        "iterations", "converged", "dynamics_residual", "thrust_bound_violation",
                                        "solve_time_s", "terrain_mode")}
     d["terrain_active"] = bool(terrain_active)
@@ -217,8 +220,18 @@ def _solve(gcfg: GapConfig, kind: str, r0, v0, m0, *, verify: bool) -> tuple[LCV
     res = once("none")
     clearance = _node_clearance(res, gcfg) if res.ok else math.nan
     if gcfg.terrain == "exact" and res.ok and clearance < _CLEARANCE_TOL:
-        res = once("exact")
-        return res, True, (_node_clearance(res, gcfg) if res.ok else math.nan)
+        if kind == "free":
+            # The terrain-free minimum t_f is a lower bound of the terrain one: search the exact
+            # variant on the terrain-free bracket (skipping its costly feasibility bisection),
+            # and fall back to the full search if the optimum sits at the bracket's top.
+            prob = reference_problem(gcfg, "exact")
+            lo, hi = res.tf_search["tf_min_s"], res.tf_search["bracket"][1]
+            ex = prob.solve_free_tf(r0, v0, m0, bracket=(lo, hi), tol=_EXACT_TF_TOL, verify=verify)
+            if not ex.ok or ex.tf_s > hi - 2 * _EXACT_TF_TOL:
+                ex = once("exact")
+        else:
+            ex = once("exact")
+        return ex, True, (_node_clearance(ex, gcfg) if ex.ok else math.nan)
     return res, False, clearance
 
 
