@@ -1,0 +1,157 @@
+"""``mss-casadi sweep``: gain trade-off study of MSS-OTALG (k1, k2, Lambda, eps) and aug. OSG (Phi_OSG, eps).
+
+Every grid point is a Monte Carlo campaign under a_p != 0 on the same
+``--n`` initial states and thrust errors. All points are stored in one SQLite
+file (``--store``, default results/sweep.sqlite): running the command again
+runs only what is missing. Prints the Pareto front of each law (mean fuel,
+p95 touchdown speed |v|, p95 horizontal miss distance, among the
+points with the fewest terrain hits) and writes the
+trade-off figure and the tables to ``--out``.
+
+The grid comes from ``--grid FILE.toml`` (layout in :mod:`mss_casadi.sweep`),
+from ``--quick`` (a tiny grid), or from the defaults; the value options
+(``--k1 0.4,0.8 --k2 ...``) override any of them.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+from ..campaign import DISPERSIONS
+from ..config import Config, load_config
+from ..errors import ConfigError
+from ..sweep import QUICK_GRID, SWEEP_LAWS, SweepGrid, front_rows, load_grid, run_sweep, sweep_statistics, table_csv, table_markdown
+from .common import figures_dir, print_json
+
+__all__ = ["add_parser", "run", "grid_from_args", "DEFAULT_STORE", "write_outputs"]
+
+#: Default sweep file (holds every grid point ever run with it).
+DEFAULT_STORE = Path("results") / "sweep.sqlite"
+
+#: (option, grid field, example) of the value options.
+_VALUE_OPTIONS = (
+    ("--k1", "mss_k1", "0.4,0.8,1"),
+    ("--k2", "mss_k2", "0.1,0.2,1"),
+    ("--Lambda", "mss_Lambda", "2,3"),
+    ("--eps", "mss_eps", "0.05,0.1"),
+    ("--osg-phi", "osg_phi", "1.0,1.8,3.5"),
+    ("--osg-eps", "osg_eps", "0.1"),
+)
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("sweep", help="gain trade-off study (Pareto fronts of fuel vs precision)", description=__doc__)
+    p.add_argument("--grid", metavar="FILE", help="TOML grid file (layout in the mss_casadi.sweep docstring)")
+    p.add_argument("--quick", action="store_true", help="tiny grid (k1, k2 in {paper, 1}; two aug. OSG gains; n = 8)")
+    d = SweepGrid()
+    for opt, attr, example in _VALUE_OPTIONS:
+        default = ",".join(f"{x:g}" for x in getattr(d, attr))
+        p.add_argument(opt, nargs="+", metavar="X", help=f"values, comma- or space-separated (default {default}); e.g. {example}")
+    p.add_argument("--laws", nargs="+", metavar="LAW", help=f"laws to sweep (default {','.join(SWEEP_LAWS)})")
+    p.add_argument("--n", type=int, help=f"initial states per grid point (default {d.n}; --quick {QUICK_GRID.n})")
+    p.add_argument("--seed", type=int, help="campaign seed shared by every point (default 0)")
+    p.add_argument("--dispersion", choices=DISPERSIONS, help="reading of Table 1's SD row (default sd)")
+    p.add_argument("--config", metavar="FILE", help="TOML base configuration (sections as in mss_casadi.config)")
+    p.add_argument("--store", metavar="FILE", help=f"SQLite sweep file (default {DEFAULT_STORE})")
+    p.add_argument("--workers", type=int, help="processes (default: all cores; 0: run in this process)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786")
+    p.add_argument("--out", metavar="DIR", help="folder for the figure and tables (default figures/)")
+    p.add_argument("--no-figures", action="store_true", help="write the tables but not the figure")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print the per-point statistics as one JSON object")
+    p.set_defaults(func=run)
+
+
+def _numbers(option: str, values: list[str]) -> tuple[float, ...]:
+    items = [x.strip() for v in values for x in v.split(",") if x.strip()]
+    out = []
+    for x in items:
+        try:
+            out.append(float(x))
+        except ValueError:
+            raise ConfigError(f"{option} {x!r} is not a number; give numbers, e.g. {option} 0.2,0.5") from None
+    return tuple(out)
+
+
+def grid_from_args(args) -> SweepGrid:
+    """The grid of ``--grid`` / ``--quick`` / the defaults, with the command-line values applied."""
+    if args.grid and args.quick:
+        raise ConfigError("--grid and --quick both choose a grid; give one of them")
+    grid = load_grid(args.grid) if args.grid else (QUICK_GRID if args.quick else SweepGrid())
+    kw: dict = {}
+    for opt, attr, _ in _VALUE_OPTIONS:
+        values = getattr(args, opt.lstrip("-").replace("-", "_"))
+        if values is not None:
+            kw[attr] = _numbers(opt, values)
+    if args.laws is not None:
+        kw["laws"] = tuple(x.strip() for v in args.laws for x in v.split(",") if x.strip())
+    for name in ("n", "seed", "dispersion"):
+        if getattr(args, name) is not None:
+            kw[name] = getattr(args, name)
+    return grid.with_(**kw) if kw else grid
+
+
+def write_outputs(stats: list[dict], out: Path, *, n: int, figures: bool = True) -> list[Path]:
+    """tradeoff_front.{md,csv}, tradeoff_points.{md,csv} and (``figures``) tradeoff_pareto.{png,pdf}."""
+    from ..plotting.common import LAW_LABELS
+
+    files = []
+    for stem, front_only in (("tradeoff_front", True), ("tradeoff_points", False)):
+        for ext, text in (
+            (".md", table_markdown(stats, front_only=front_only, labels=LAW_LABELS)),
+            (".csv", table_csv(stats, front_only=front_only)),
+        ):
+            path = out / f"{stem}{ext}"
+            path.write_text(text, encoding="utf-8")
+            files.append(path)
+    if figures:
+        from ..plotting.sweep import FIGURE_NAME, plot_tradeoff
+
+        files += plot_tradeoff(stats, out / FIGURE_NAME, n=n)
+    return files
+
+
+def _line(r: dict) -> str:
+    return (f"{r['label']}: fuel {r['mean_fuel_kg']:.2f} kg, p95 |v_td| {r['p95_speed_mps']:.3f} m/s, "
+            f"p95 horizontal miss {r['p95_horizontal_miss_m']:.3g} m, terrain hits {r['terrain_hits']}, failures {r['failures']}"
+            + (" (on the front)" if r["front"] else " (dominated)" if r["admissible"] else " (not admissible)"))  # fmt: skip
+
+
+def run(args) -> int:
+    grid = grid_from_args(args)
+    if args.workers is not None and args.workers < 0:
+        raise ConfigError(f"--workers {args.workers} must be >= 0 (0 runs in this process); e.g. --workers 2")
+    base = load_config(args.config) if args.config else Config()
+    store = Path(args.store) if args.store else DEFAULT_STORE
+    out = figures_dir(args.out)
+    res = run_sweep(grid, store, base=base, workers=args.workers, scheduler=args.scheduler, progress=not args.no_progress)
+    stats = sweep_statistics(res)
+    files = write_outputs(stats, out, n=grid.n, figures=not args.no_figures)
+    if args.json:
+        print_json({
+            "grid": {k: getattr(grid, k) for k in grid.__dataclass_fields__},
+            "store": str(store),
+            "points": stats,
+            "executed": res.executed,
+            "wall_time_s": res.wall_time_s,
+        })  # fmt: skip
+        return 0
+    from ..plotting.common import LAW_LABELS
+
+    print(f"sweep: {len(res.points)} gain sets x {grid.n} runs (a_p != 0, seed {grid.seed}, dispersion {grid.dispersion})")
+    print(f"store {store}: {res.executed} runs run now, in {res.wall_time_s:.1f} s")
+    print("\nPareto front per law (mean fuel, p95 touchdown speed |v|, p95 horizontal miss; "
+          "admissible: no failures, the law's fewest terrain hits):\n")
+    print(table_markdown(stats, front_only=True, labels=LAW_LABELS))
+    for r in stats:
+        if r["default"] or r["guaranteed"]:
+            print(_line(r))
+    bad = sum(r["failures"] for r in stats)
+    if bad:
+        print(f"\n{bad} runs failed (excluded from the statistics; see the store's reason column)")
+    n_front = len(front_rows(stats))
+    print(f"\n{n_front} points on the fronts; written: " + ", ".join(str(f) for f in files))
+    sys.stdout.flush()
+    return 0 if not any(math.isnan(r["mean_fuel_kg"]) for r in stats) else 1

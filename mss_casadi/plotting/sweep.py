@@ -1,0 +1,90 @@
+"""Gain trade-off figure: mean fuel against the p95 touchdown speed error and the p95 miss distance, per law."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from ..sweep import SWEEP_LAWS
+from .common import LAW_COLORS, LAW_LABELS, plt, save_figure
+
+__all__ = ["FIGURE_NAME", "METRICS", "plot_tradeoff"]
+
+#: File stem of the trade-off figure.
+FIGURE_NAME = "tradeoff_pareto"
+#: Horizontal axes of the two panels: (statistic, axis label).
+METRICS = (
+    ("p95_speed_mps", r"95th percentile of touchdown speed $|\mathbf{v}(t_\mathrm{td})|$ [m/s]"),
+    ("p95_horizontal_miss_m", "95th percentile of horizontal miss distance [m]"),
+)
+_HIT_COLOR = "tab:red"
+#: The 2-D front drawn in each panel (computed by :func:`mss_casadi.sweep.mark_fronts`).
+_FRONTS = {"p95_speed_mps": "front_speed", "p95_horizontal_miss_m": "front_miss"}
+
+
+def _short(r: dict) -> str:
+    if r["law"] == "mss-otalg":
+        return f"{r['k1']:g}/{r['k2']:g}/{r['Lambda']:g}/{r['eps']:g}"
+    return f"{r['phi']:g}/{r['eps']:g}"
+
+
+def _draw_panel(ax, recs: list[dict], metric: str, front_key: str, color: str) -> None:
+    x = np.array([r[metric] for r in recs], float)
+    y = np.array([r["mean_fuel_kg"] for r in recs], float)
+    hits = np.array([r["terrain_hits"] for r in recs])
+    fail = np.array([r["failures"] for r in recs])
+    adm = np.array([r["admissible"] for r in recs], bool)
+    floor = recs[0]["hits_floor"]
+    ax.scatter(x[adm], y[adm], s=22, color=color, alpha=0.75, zorder=3,
+               label=f"fewest terrain hits ({floor} of {recs[0]['runs']} runs)")  # fmt: skip
+    if (~adm).any():
+        ax.scatter(x[~adm], y[~adm], s=30, facecolors="none", edgecolors=_HIT_COLOR, lw=1.2, zorder=3,
+                   label="more terrain hits (number) or failures (f)")  # fmt: skip
+        for xi, yi, h, f in zip(x[~adm], y[~adm], hits[~adm], fail[~adm]):
+            if math.isfinite(xi) and math.isfinite(yi):
+                ax.annotate(f"{h}" + (f"+{f}f" if f else ""), (xi, yi), xytext=(3, -7), textcoords="offset points",
+                            fontsize=6, color=_HIT_COLOR)  # fmt: skip
+    front = np.array([r[front_key] for r in recs], bool)
+    order = np.argsort(x[front])
+    fx, fy = x[front][order], y[front][order]
+    if fx.size:
+        ax.step(fx, fy, where="post", color=color, lw=1.2, zorder=2, label="Pareto front (admissible points)")
+        for r in (recs[i] for i in np.nonzero(front)[0]):
+            ax.annotate(_short(r), (r[metric], r["mean_fuel_kg"]), xytext=(4, 3), textcoords="offset points",
+                        fontsize=6, color="0.25")  # fmt: skip
+    for r in recs:
+        if r["default"]:
+            ax.scatter([r[metric]], [r["mean_fuel_kg"]], marker="*", s=180, facecolors="gold", edgecolors="k", zorder=4,
+                       label="paper's gains" if r["law"] == "mss-otalg" else "project default")  # fmt: skip
+        if r["guaranteed"]:
+            ax.scatter([r[metric]], [r["mean_fuel_kg"]], marker="D", s=45, facecolors="none", edgecolors="k", lw=1.0,
+                       zorder=4, label=r"$k_1 = k_2 = 1$")  # fmt: skip
+    finite = x[np.isfinite(x) & (x > 0)]
+    if finite.size and finite.max() / finite.min() > 20:
+        ax.set_xscale("log")
+    ax.grid(True, alpha=0.3, which="both")
+    handles, labels = ax.get_legend_handles_labels()
+    uniq = dict(zip(labels, handles))
+    ax.legend(uniq.values(), uniq.keys(), fontsize=6, loc="best")
+
+
+def plot_tradeoff(stats: Sequence[dict], path: str | Path, *, n: int | None = None) -> list[Path]:
+    """One row per swept law, one column per precision metric; PNG and PDF at ``path``."""
+    laws = [law for law in SWEEP_LAWS if any(r["law"] == law for r in stats)]
+    fig, axes = plt.subplots(len(laws), len(METRICS), figsize=(11, 4.2 * len(laws)), squeeze=False)
+    for i, law in enumerate(laws):
+        recs = [r for r in stats if r["law"] == law]
+        for j, (metric, xlabel) in enumerate(METRICS):
+            ax = axes[i][j]
+            _draw_panel(ax, recs, metric, _FRONTS[metric], LAW_COLORS.get(law, "k"))
+            ax.set_xlabel(xlabel, fontsize=8)
+            ax.set_ylabel("mean fuel used Δm [kg]", fontsize=8)
+            gains = "labels k1/k2/Λ/ε" if law == "mss-otalg" else "labels Φ_OSG/ε"
+            ax.set_title(f"{LAW_LABELS.get(law, law)}: {len(recs)} gain sets ({gains})", fontsize=9)
+    runs = f", {n} runs per gain set" if n else ""
+    fig.suptitle(r"Gain trade-off, $a_p \neq 0$" + runs + " (same initial states and thrust errors)", fontsize=10)
+    fig.tight_layout()
+    return save_figure(fig, path)

@@ -1,0 +1,650 @@
+"""Gain trade-off study: MSS-OTALG's k1, k2, Lambda, eps and aug. OSG's Phi_OSG, eps on one Monte Carlo sample.
+
+The paper says that k1 and k2 of eq. (phi_i_FINAL) trade terrain avoidance
+against precision in soft landing, and that larger sliding gains cost fuel,
+but shows no curve. A sweep runs every point of a gain grid as one Monte
+Carlo campaign (:class:`~mss_casadi.campaign.CampaignConfig`) whose base
+configuration differs only in that law's gains: same campaign seed, same
+``n``, hence the same initial states and thrust-error seeds (common random
+numbers across grid points), case "perturbed" (a_p != 0), and only the swept
+law. Each point's campaign id is the campaign id of those settings, so a point
+with the default gains holds exactly the rows of the ``montecarlo`` campaign
+of the same seed.
+
+All points live in one SQLite file (:class:`SweepStore`, the run table of
+:mod:`mss_casadi.store` holding many campaign ids); a rerun plans only the
+missing (point, run) pairs, and all runs go through one executor with one
+progress bar.
+
+Grid file layout (TOML; every key optional, omitted keys keep the defaults)::
+
+    n = 30                       # initial states per point (>= 1)
+    seed = 0                     # campaign seed (>= 0)
+    dispersion = "sd"            # reading of Table 1's SD row: "sd" or "variance"
+    laws = ["mss-otalg", "aug-osg"]   # default: the laws whose table is present, else both
+
+    [mss]                        # MSS-OTALG, eq. (phi_i_FINAL) and eq. (surf2New)
+    k1 = [0.4, 0.8, 1.0]         # >= 0
+    k2 = [0.1, 0.2, 0.5, 1.0]    # >= 0
+    Lambda = [2, 3]              # > 1 (Theorem 1)
+    eps = [0.1, 0.5]             # boundary layer, > 0
+
+    [aug_osg]                    # aug. OSG (reconstruction, formulation notes sec. 3)
+    phi = [1.0, 1.4, 1.8, 2.5, 3.5]   # Phi_OSG [m/s^2], >= 0
+    eps = [0.1, 0.5]                  # boundary layer [m/s], > 0
+
+The MSS grid is the full product k1 x k2 x Lambda x eps, the aug. OSG grid
+phi x eps.
+
+Per-point statistics (over the runs that did not fail, as in
+:mod:`mss_casadi.stats`): mean fuel used; the 95th percentile of the
+touchdown speed error |v(t_td)| (the 3-D speed at touchdown, whose target is
+0; the p95 of |Delta v_z| is reported beside it); the 95th percentile of the
+horizontal miss distance (the 3-D miss contains the stop altitude
+``simulation.touchdown_altitude`` = 0.05 m, which hides centimetre
+differences; its p95 is reported too); the number of runs with a terrain hit;
+failures and timeouts. Percentiles are :func:`numpy.percentile` (linear
+interpolation).
+
+Pareto front (per law): terrain avoidance comes first, so the admissible
+points of a law are those without failures whose number of terrain hits is
+the fewest of that law's grid (a sample can hold an initial state that no
+gain set saves; that floor is reported). Among them, a point is on the front
+when no other admissible point is at least as good in mean fuel, p95 speed
+error and p95 horizontal miss and strictly better in one; the two panels of
+the figure use the 2-D fronts (fuel, speed) and (fuel, miss). Points with
+more hits than the floor have bought fuel or precision with terrain
+avoidance: they are drawn hollow and red with their number of hits.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import sys
+import time
+import tomllib
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Iterator, Sequence
+
+import numpy as np
+
+from . import campaign as _campaign
+from .campaign import DEFAULT_DISPERSION, DISPERSIONS, CampaignConfig, connect_scheduler, plan_tasks, sample_initial_states
+from .config import Config
+from .errors import ConfigError
+from .fastsim import DEFAULT_BATCH
+from .store import SCHEMA_VERSION, RunStore
+
+__all__ = [
+    "SWEEP_LAWS",
+    "CASE",
+    "GAIN_KEYS",
+    "SweepGrid",
+    "SweepPoint",
+    "SweepStore",
+    "SweepResult",
+    "QUICK_GRID",
+    "load_grid",
+    "grid_from_dict",
+    "grid_points",
+    "point_campaign",
+    "run_sweep",
+    "touchdown_speed",
+    "point_statistics",
+    "sweep_statistics",
+    "pareto_mask",
+    "mark_fronts",
+    "front_rows",
+    "OBJECTIVES",
+    "PANEL_OBJECTIVES",
+    "table_markdown",
+    "table_csv",
+]
+
+#: Laws with gains to sweep.
+SWEEP_LAWS = ("mss-otalg", "aug-osg")
+#: The sweep runs the a_p != 0 case only.
+CASE = "perturbed"
+#: Gain keys of each law's grid table, as (TOML table, key, config section, config field).
+GAIN_KEYS = {
+    "mss-otalg": (("mss", "k1", "mss", "k1"), ("mss", "k2", "mss", "k2"), ("mss", "Lambda", "mss", "Lambda"), ("mss", "eps", "mss", "eps")),
+    "aug-osg": (("aug_osg", "phi", "aug_osg", "phi"), ("aug_osg", "eps", "aug_osg", "eps")),
+}  # fmt: skip
+_TABLE_OF_LAW = {"mss-otalg": "mss", "aug-osg": "aug_osg"}
+_LAW_OF_TABLE = {v: k for k, v in _TABLE_OF_LAW.items()}
+_TOP_KEYS = ("n", "seed", "dispersion", "laws")
+#: Objectives of the Pareto front (all minimised).
+OBJECTIVES = ("mean_fuel_kg", "p95_speed_mps", "p95_horizontal_miss_m")
+#: Objectives of the 2-D fronts of the figure's panels.
+PANEL_OBJECTIVES = {
+    "front_speed": ("mean_fuel_kg", "p95_speed_mps"),
+    "front_miss": ("mean_fuel_kg", "p95_horizontal_miss_m"),
+}
+
+
+# ------------------------------------------------------------------ grid
+def _values(name: str, value, *, lower: float, strict: bool, why: str, example: str) -> tuple[float, ...]:
+    """A non-empty list of distinct finite numbers above ``lower``."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        value = [value]
+    if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__iter__"):
+        raise ConfigError(f"sweep grid {name} = {value!r} must be a list of numbers; e.g. {name} = {example}")
+    items = list(value)
+    if not items:
+        raise ConfigError(f"sweep grid {name} is empty; give at least one value, e.g. {name} = {example}")
+    out = []
+    for x in items:
+        if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)) or not math.isfinite(x):
+            raise ConfigError(f"sweep grid {name} has {x!r}, not a finite number; e.g. {name} = {example}")
+        x = float(x)
+        if x < lower or (strict and x == lower):
+            rel = ">" if strict else ">="
+            raise ConfigError(f"sweep grid {name} has {x:g}; each value must be {rel} {lower:g} ({why}); e.g. {name} = {example}")
+        out.append(x)
+    if len(set(out)) != len(out):
+        raise ConfigError(f"sweep grid {name} = {out} repeats a value; give each value once")
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class SweepGrid:
+    """A gain grid on one Monte Carlo sample. Defaults: the sweep of the README (58 points of 30 runs)."""
+
+    n: int = 30
+    """Initial states per point."""
+    seed: int = 0
+    """Campaign seed (initial states and thrust errors), shared by every point."""
+    dispersion: str = DEFAULT_DISPERSION
+    """Reading of Table 1's "SD" row (formulation notes item 10)."""
+    laws: tuple[str, ...] = SWEEP_LAWS
+    """Laws to sweep: "mss-otalg" and/or "aug-osg"."""
+    mss_k1: tuple[float, ...] = (0.4, 0.8, 1.0)
+    """MSS-OTALG k1 values (eq. phi_i_FINAL), >= 0."""
+    mss_k2: tuple[float, ...] = (0.1, 0.2, 0.5, 1.0)
+    """MSS-OTALG k2 values, >= 0."""
+    mss_Lambda: tuple[float, ...] = (2.0, 3.0)
+    """MSS-OTALG Lambda values (eq. surf2New), > 1."""
+    mss_eps: tuple[float, ...] = (0.1, 0.5)
+    """MSS-OTALG boundary-layer widths, > 0."""
+    osg_phi: tuple[float, ...] = (1.0, 1.4, 1.8, 2.5, 3.5)
+    """aug. OSG Phi_OSG values [m/s^2], >= 0."""
+    osg_eps: tuple[float, ...] = (0.1, 0.5)
+    """aug. OSG boundary-layer widths [m/s], > 0."""
+
+    def __post_init__(self) -> None:
+        if isinstance(self.n, bool) or not isinstance(self.n, (int, np.integer)) or self.n < 1:
+            raise ConfigError(f"sweep grid n = {self.n!r} must be an integer >= 1; e.g. n = 30")
+        object.__setattr__(self, "n", int(self.n))
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise ConfigError(f"sweep grid seed = {self.seed!r} must be a non-negative integer; e.g. seed = 0")
+        object.__setattr__(self, "seed", int(self.seed))
+        if self.dispersion not in DISPERSIONS:
+            raise ConfigError(f"sweep grid dispersion = {self.dispersion!r} is unknown; choose one of {list(DISPERSIONS)}")
+        laws = (self.laws,) if isinstance(self.laws, str) else tuple(self.laws)
+        if not laws:
+            raise ConfigError(f"sweep grid laws is empty; choose one or both of {list(SWEEP_LAWS)}")
+        for law in laws:
+            if law not in SWEEP_LAWS:
+                raise ConfigError(f"sweep grid law {law!r} has no gains to sweep; choose from {list(SWEEP_LAWS)}")
+        if len(set(laws)) != len(laws):
+            raise ConfigError(f"sweep grid laws {list(laws)} repeat a name; give each once")
+        object.__setattr__(self, "laws", laws)
+        specs = {
+            "mss_k1": ("mss.k1", 0.0, False, "eq. (phi_i_FINAL): k1 >= 0", "[0.4, 0.8, 1.0]"),
+            "mss_k2": ("mss.k2", 0.0, False, "eq. (phi_i_FINAL): k2 >= 0", "[0.1, 0.2, 1.0]"),
+            "mss_Lambda": ("mss.Lambda", 1.0, True, "Theorem 1: Lambda > 1", "[2, 3]"),
+            "mss_eps": ("mss.eps", 0.0, True, "boundary-layer width", "[0.05, 0.1, 0.5]"),
+            "osg_phi": ("aug_osg.phi", 0.0, False, "a sliding gain is not negative", "[1.0, 1.8, 3.5]"),
+            "osg_eps": ("aug_osg.eps", 0.0, True, "boundary-layer width", "[0.05, 0.1, 0.5]"),
+        }
+        for attr, (name, lower, strict, why, example) in specs.items():
+            object.__setattr__(
+                self, attr, _values(name, getattr(self, attr), lower=lower, strict=strict, why=why, example=example)
+            )
+
+    def with_(self, **changes) -> "SweepGrid":
+        return replace(self, **changes)
+
+    @property
+    def size(self) -> int:
+        """Number of grid points."""
+        return len(grid_points(self))
+
+
+#: The ``--quick`` grid: the paper's and the guaranteed gains, and two aug. OSG gains, on 8 states.
+QUICK_GRID = SweepGrid(
+    n=8, mss_k1=(0.8, 1.0), mss_k2=(0.2, 1.0), mss_Lambda=(2.0,), mss_eps=(0.1,), osg_phi=(1.8, 3.5), osg_eps=(0.1,)
+)
+
+
+def grid_from_dict(data: dict, defaults: SweepGrid | None = None) -> SweepGrid:
+    """A grid from the TOML layout of the module docstring (unknown tables or keys are errors)."""
+    if not isinstance(data, dict):
+        raise ConfigError("the sweep grid must be a table of keys")
+    defaults = defaults or SweepGrid()
+    allowed_tables = {t: [k for (tt, k, _, _) in GAIN_KEYS[law] if tt == t] for law, t in _TABLE_OF_LAW.items()}
+    unknown = sorted(set(data) - set(_TOP_KEYS) - set(allowed_tables))
+    if unknown:
+        raise ConfigError(
+            f"unknown key(s) {unknown} in the sweep grid; allowed: {list(_TOP_KEYS)} and the tables "
+            f"{['[' + t + ']' for t in allowed_tables]}"
+        )
+    kw: dict = {k: data[k] for k in _TOP_KEYS if k in data}
+    for table, keys in allowed_tables.items():
+        if table not in data:
+            continue
+        sub = data[table]
+        if not isinstance(sub, dict):
+            raise ConfigError(f"[{table}] of the sweep grid must be a table with keys {keys}, got {sub!r}")
+        bad = sorted(set(sub) - set(keys))
+        if bad:
+            raise ConfigError(f"unknown key(s) {bad} in [{table}] of the sweep grid; allowed keys: {keys}")
+        prefix = "mss_" if table == "mss" else "osg_"
+        for k, v in sub.items():
+            kw[prefix + k] = v
+    if "laws" not in kw:
+        present = tuple(_LAW_OF_TABLE[t] for t in allowed_tables if t in data)
+        kw["laws"] = present or defaults.laws
+    try:
+        return replace(defaults, **kw)
+    except TypeError as exc:
+        raise ConfigError(f"sweep grid: {exc}") from None
+
+
+def load_grid(path: str | Path, defaults: SweepGrid | None = None) -> SweepGrid:
+    """Read a sweep grid from a TOML file (layout: module docstring)."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"cannot read sweep grid file {str(p)!r}: {exc.strerror}; check the --grid path") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"sweep grid file {str(p)!r} is not valid TOML: {exc}") from None
+    return grid_from_dict(data, defaults)
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One grid point: a law and its gains (config field -> value)."""
+
+    law: str
+    gains: tuple[tuple[str, float], ...]
+
+    @property
+    def section(self) -> str:
+        return _TABLE_OF_LAW[self.law]
+
+    def gain(self, name: str) -> float:
+        return dict(self.gains)[name]
+
+    @property
+    def label(self) -> str:
+        g = dict(self.gains)
+        if self.law == "mss-otalg":
+            return f"k1={g['k1']:g} k2={g['k2']:g} Λ={g['Lambda']:g} ε={g['eps']:g}"
+        return f"Φ={g['phi']:g} ε={g['eps']:g}"
+
+    def config(self, base: Config) -> Config:
+        """``base`` with this point's gains."""
+        return base.with_(**{self.section: dict(self.gains)})
+
+    def is_default(self, base: Config) -> bool:
+        """True for the base configuration's gains (the paper's 0.8/0.2, Lambda 2, eps 0.1; aug. OSG 1.8/0.1)."""
+        sec = getattr(base, self.section)
+        return all(getattr(sec, k) == v for k, v in self.gains)
+
+    @property
+    def guaranteed(self) -> bool:
+        """MSS-OTALG with k1 = k2 = 1: the gain that guarantees the reaching condition (Sec. 4)."""
+        return self.law == "mss-otalg" and self.gain("k1") == 1.0 and self.gain("k2") == 1.0
+
+
+def grid_points(grid: SweepGrid) -> list[SweepPoint]:
+    """The points of the grid, law by law in :data:`SWEEP_LAWS` order, products in the order of the keys."""
+    pts = []
+    for law in SWEEP_LAWS:
+        if law not in grid.laws:
+            continue
+        if law == "mss-otalg":
+            for k1, k2, lam, eps in itertools.product(grid.mss_k1, grid.mss_k2, grid.mss_Lambda, grid.mss_eps):
+                pts.append(SweepPoint(law, (("k1", k1), ("k2", k2), ("Lambda", lam), ("eps", eps))))
+        else:
+            for phi, eps in itertools.product(grid.osg_phi, grid.osg_eps):
+                pts.append(SweepPoint(law, (("phi", phi), ("eps", eps))))
+    return pts
+
+
+def point_campaign(grid: SweepGrid, point: SweepPoint, base: Config | None = None, **campaign_options) -> CampaignConfig:
+    """The campaign of one grid point: ``base`` with the point's gains, the grid's sample, case "perturbed"."""
+    base = base or Config()
+    return CampaignConfig(
+        n=grid.n,
+        seed=grid.seed,
+        laws=(point.law,),
+        cases=(CASE,),
+        dispersion=grid.dispersion,
+        base=point.config(base),
+        **campaign_options,
+    )
+
+
+# ----------------------------------------------------------------- store
+#: Owner tag of a sweep file in the ``meta`` table (a Monte Carlo store holds one campaign id there).
+SWEEP_OWNER = "sweep"
+
+
+class SweepStore(RunStore):
+    """:class:`~mss_casadi.store.RunStore` view of one grid point inside a sweep file.
+
+    The file's ``meta`` table names the owner ``"sweep"``; a table
+    ``sweep_points`` lists each point's campaign id with its identity. Rows,
+    rejected draws and resume work exactly as in a single-campaign store,
+    keyed by the point's campaign id.
+    """
+
+    def _claim(self, identity: dict) -> None:
+        meta = self._meta()
+        owner = meta.get("campaign_id")
+        if owner is not None and owner != SWEEP_OWNER:
+            raise ConfigError(
+                f"store {str(self.path)!r} holds the Monte Carlo campaign {owner}, not a sweep; give another --store file"
+            )
+        with self.db:
+            if owner is None:
+                self.db.executemany(
+                    "INSERT OR IGNORE INTO meta (key, value) VALUES (?, ?)",
+                    [
+                        ("campaign_id", SWEEP_OWNER),
+                        ("identity", json.dumps({"kind": "gain sweep, one campaign per grid point (table sweep_points)"})),
+                        ("schema_version", str(SCHEMA_VERSION)),
+                        ("created", time.strftime("%Y-%m-%dT%H:%M:%S%z")),
+                    ],
+                )
+            self.db.execute("CREATE TABLE IF NOT EXISTS sweep_points (campaign_id TEXT PRIMARY KEY, identity TEXT NOT NULL)")
+            self.db.execute(
+                "INSERT OR IGNORE INTO sweep_points VALUES (?, ?)", (self.campaign_id, json.dumps(identity, sort_keys=True))
+            )
+
+
+# --------------------------------------------------------------- running
+@dataclass
+class SweepResult:
+    grid: SweepGrid
+    base: Config
+    points: list[SweepPoint]
+    campaigns: list[CampaignConfig]
+    rows: list[list[dict]]
+    """Stored rows of each point (its n runs), in point order."""
+    executed: int
+    """Runs computed by this call."""
+    wall_time_s: float
+    store_path: Path | None = None
+
+
+def run_sweep(
+    grid: SweepGrid,
+    store_path: str | Path | None = None,
+    *,
+    base: Config | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    chunk: int | None = None,
+    progress: bool = True,
+    **campaign_options,
+) -> SweepResult:
+    """Run (or resume) every point of ``grid``; rows go to the sweep file ``store_path`` as tasks finish.
+
+    ``workers``/``scheduler`` as in :func:`mss_casadi.campaign.run_campaign`;
+    ``chunk`` runs per task (default: ``min(n, 32)``, so that a point of the
+    default sweep is one task and its model is compiled once).
+    ``campaign_options`` go to every point's :class:`CampaignConfig`
+    (``integrator``, ``steps_per_period``). ``store_path`` None keeps rows in memory.
+    """
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
+        raise ConfigError(f"workers = {workers!r} must be 0 (in this process) or a positive number of processes")
+    if chunk is not None and (isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1):
+        raise ConfigError(f"chunk = {chunk!r} must be a positive integer (runs per task); e.g. {DEFAULT_BATCH}")
+    base = base or Config()
+    workers = _campaign.default_workers() if workers is None else workers
+    chunk = chunk or min(grid.n, DEFAULT_BATCH)
+    wall0 = time.perf_counter()
+    points = grid_points(grid)
+    campaigns = [point_campaign(grid, p, base, **campaign_options) for p in points]
+    # the sample depends on the seed, the dispersion and the scenario, never on the gains: draw it once
+    states, rejected = sample_initial_states(campaigns[0])
+    client = connect_scheduler(scheduler) if scheduler else None
+    stores: dict[str, SweepStore] = {}
+    try:
+        tasks = []
+        for cc in campaigns:
+            st = stores.get(cc.campaign_id)
+            if st is None:
+                st = stores[cc.campaign_id] = SweepStore(store_path, cc)
+                st.record_rejections(rejected)
+            tasks += plan_tasks(cc, states, st.done_keys(), chunk)
+            st.db.commit()
+        total = sum(len(t.states) for t in tasks)
+        stream = _execute(tasks, workers, client)
+        from tqdm import tqdm
+
+        failures = 0
+        with tqdm(total=total, desc="sweep", unit="run", file=sys.stderr, disable=not progress) as bar:
+            bar.set_postfix(points=len(points), failures=0)
+            for rows in stream:
+                if rows:
+                    stores[rows[0]["campaign_id"]].add_rows(rows)
+                failures += sum(r["status"] == "failed" for r in rows)
+                bar.update(len(rows))
+                bar.set_postfix(points=len(points), failures=failures)
+        point_rows = [stores[cc.campaign_id].rows(laws=cc.laws, cases=cc.cases, n=cc.n) for cc in campaigns]
+    finally:
+        for st in stores.values():
+            st.close()
+        if client is not None:
+            client.close()
+    return SweepResult(
+        grid=grid,
+        base=base,
+        points=points,
+        campaigns=campaigns,
+        rows=point_rows,
+        executed=total,
+        wall_time_s=time.perf_counter() - wall0,
+        store_path=Path(store_path) if store_path else None,
+    )
+
+
+def _execute(tasks, workers: int, client) -> Iterator[list[dict]]:
+    """The campaign module's executors over tasks of many campaigns (one pool for the whole sweep)."""
+    if client is not None:
+        return _campaign._dask(tasks, client)
+    if workers == 0 or len(tasks) <= 1:
+        return _campaign._serial(tasks)
+    return _campaign._pool(tasks, min(workers, len(tasks)))
+
+
+# ------------------------------------------------------------ statistics
+def touchdown_speed(row: dict) -> float:
+    """|v| at touchdown [m/s] of a stored row (the target velocity is 0)."""
+    return float(np.linalg.norm(np.asarray(row["final_velocity_mps"], dtype=float)))
+
+
+def _p95(x: np.ndarray) -> float:
+    return float(np.percentile(x, 95)) if x.size else math.nan
+
+
+def point_statistics(rows: Sequence[dict]) -> dict:
+    """Mean fuel, p95 touchdown speed error, p95 |Delta v_z|, p95 miss, terrain hits, failures of one point."""
+    ok = [r for r in rows if r["status"] != "failed"]
+    fuel = np.array([r["fuel_used_kg"] for r in ok], float)
+    return {
+        "runs": len(rows),
+        "failures": len(rows) - len(ok),
+        "timeouts": sum(r["status"] == "timeout" for r in ok),
+        "terrain_hits": int(sum(bool(r["terrain_violated"]) for r in ok)),
+        "mean_fuel_kg": float(np.mean(fuel)) if fuel.size else math.nan,
+        "sd_fuel_kg": float(np.std(fuel, ddof=1)) if fuel.size > 1 else math.nan,
+        "p95_speed_mps": _p95(np.array([touchdown_speed(r) for r in ok], float)),
+        "p95_abs_dvz_mps": _p95(np.abs(np.array([r["final_velocity_mps"][2] for r in ok], float))),
+        "p95_horizontal_miss_m": _p95(np.array([r["horizontal_miss_m"] for r in ok], float)),
+        "p95_miss_m": _p95(np.array([r["miss_distance_m"] for r in ok], float)),
+    }
+
+
+def pareto_mask(values: np.ndarray, admissible: np.ndarray | None = None) -> np.ndarray:
+    """Non-dominated rows of ``values`` (points x objectives, all minimised) among the ``admissible`` ones.
+
+    Row i is dominated when an admissible row j is <= in every objective and
+    < in at least one. Equal rows do not dominate each other. NaN entries make
+    a row inadmissible.
+    """
+    v = np.asarray(values, dtype=float)
+    if v.ndim != 2:
+        raise ValueError(f"values must be a 2-D array (points x objectives), got shape {v.shape}")
+    ok = np.all(np.isfinite(v), axis=1)
+    if admissible is not None:
+        ok &= np.asarray(admissible, dtype=bool)
+    mask = ok.copy()
+    for i in np.nonzero(ok)[0]:
+        others = v[ok]
+        dominated = np.any(np.all(others <= v[i], axis=1) & np.any(others < v[i], axis=1))
+        mask[i] = not dominated
+    return mask
+
+
+def sweep_statistics(result: SweepResult) -> list[dict]:
+    """One record per point: law, gains, label, flags, statistics and the Pareto memberships of its law.
+
+    ``hits_floor``: the fewest terrain hits of the law's grid; ``admissible``:
+    no failures and ``terrain_hits == hits_floor``; ``front``: on the front of
+    :data:`OBJECTIVES` among the admissible points; ``front_speed`` /
+    ``front_miss``: on the 2-D fronts of :data:`PANEL_OBJECTIVES`.
+    """
+    recs = []
+    for p, cc, rows in zip(result.points, result.campaigns, result.rows):
+        recs.append({
+            "law": p.law,
+            "label": p.label,
+            **dict(p.gains),
+            "default": p.is_default(result.base),
+            "guaranteed": p.guaranteed,
+            "campaign_id": cc.campaign_id,
+            **point_statistics(rows),
+        })  # fmt: skip
+    return mark_fronts(recs)
+
+
+def mark_fronts(recs: list[dict]) -> list[dict]:
+    """Add ``hits_floor``, ``admissible``, ``front``, ``front_speed``, ``front_miss`` to point records, per law."""
+    for law in dict.fromkeys(r["law"] for r in recs):
+        idx = [i for i, r in enumerate(recs) if r["law"] == law]
+        clean = [recs[i]["terrain_hits"] for i in idx if recs[i]["failures"] == 0]
+        floor = min(clean) if clean else None
+        adm = np.array([recs[i]["failures"] == 0 and recs[i]["terrain_hits"] == floor for i in idx])
+        for i, a in zip(idx, adm):
+            recs[i]["hits_floor"] = floor
+            recs[i]["admissible"] = bool(a)
+        for name, objs in (("front", OBJECTIVES), *PANEL_OBJECTIVES.items()):
+            mask = pareto_mask(np.array([[recs[i][o] for o in objs] for i in idx], float), adm)
+            for i, m in zip(idx, mask):
+                recs[i][name] = bool(m)
+    return recs
+
+
+def front_rows(stats: Sequence[dict], law: str | None = None) -> list[dict]:
+    """Points on the Pareto front (of their law), sorted by law and mean fuel."""
+    rows = [r for r in stats if r["front"] and (law is None or r["law"] == law)]
+    order = {x: i for i, x in enumerate(SWEEP_LAWS)}
+    return sorted(rows, key=lambda r: (order[r["law"]], r["mean_fuel_kg"]))
+
+
+# ----------------------------------------------------------------- tables
+_GAIN_COLUMNS = {"mss-otalg": ("k1", "k2", "Lambda", "eps"), "aug-osg": ("phi", "eps")}
+_STAT_COLUMNS = (
+    ("mean_fuel_kg", "mean Δm [kg]"),
+    ("p95_speed_mps", "p95 \\|v_td\\| [m/s]"),
+    ("p95_abs_dvz_mps", "p95 \\|Δv_z\\| [m/s]"),
+    ("p95_horizontal_miss_m", "p95 horiz. miss [m]"),
+    ("p95_miss_m", "p95 3-D miss [m]"),
+    ("terrain_hits", "terrain hits"),
+    ("failures", "failures"),
+    ("timeouts", "timeouts"),
+    ("runs", "runs"),
+)
+
+
+def _fmt(x) -> str:
+    if isinstance(x, bool):
+        return "yes" if x else ""
+    if isinstance(x, int):
+        return str(x)
+    if x is None or not math.isfinite(x):
+        return "–"
+    ax = abs(x)
+    if ax != 0 and (ax < 1e-2 or ax >= 1e5):
+        return f"{x:.3e}"
+    return f"{x:.3f}"
+
+
+def _mark(r: dict) -> str:
+    marks = []
+    if r["default"]:
+        marks.append("paper" if r["law"] == "mss-otalg" else "default")
+    if r["guaranteed"]:
+        marks.append("k1 = k2 = 1")
+    return ", ".join(marks)
+
+
+def table_markdown(stats: Sequence[dict], *, front_only: bool = True, labels: dict | None = None) -> str:
+    """One Markdown table per law: the Pareto front (or every point), with the 2-D front memberships."""
+    labels = labels or {}
+    out = []
+    for law in SWEEP_LAWS:
+        rows = [r for r in stats if r["law"] == law]
+        if not rows:
+            continue
+        if front_only:
+            rows = front_rows(rows)
+        else:
+            rows = sorted(rows, key=lambda r: r["mean_fuel_kg"] if math.isfinite(r["mean_fuel_kg"]) else math.inf)
+        gains = _GAIN_COLUMNS[law]
+        head = [*gains, *(h for _, h in _STAT_COLUMNS), "front fuel–speed", "front fuel–miss", "note"]
+        floor = rows[0]["hits_floor"] if rows else None
+        what = "Pareto front" if front_only else "all points, by mean fuel"
+        out.append(
+            f"**{labels.get(law, law)}** ({what}, {len(rows)} points; admissible: no failures and the grid's "
+            f"fewest terrain hits, {floor} of {rows[0]['runs'] if rows else '–'} runs)\n"
+        )
+        out.append("| " + " | ".join(head) + " |")
+        out.append("|" + "---|" * len(head))
+        for r in rows:
+            cells = [f"{r[g]:g}" for g in gains] + [_fmt(r[k]) for k, _ in _STAT_COLUMNS]
+            note = _mark(r)
+            if not r["admissible"]:
+                note = ", ".join(x for x in (note, "not admissible") if x)
+            cells += [_fmt(r["front_speed"]), _fmt(r["front_miss"]), note]
+            out.append("| " + " | ".join(cells) + " |")
+        out.append("")
+    return "\n".join(out)
+
+
+def table_csv(stats: Sequence[dict], *, front_only: bool = True) -> str:
+    """CSV of the front (or every point), full precision, one line per point."""
+    import csv
+    import io
+
+    cols = ["law", "k1", "k2", "Lambda", "phi", "eps", *(k for k, _ in _STAT_COLUMNS), "sd_fuel_kg",
+            "hits_floor", "admissible", "front", "front_speed", "front_miss", "default", "guaranteed", "campaign_id"]  # fmt: skip
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(cols)
+    rows = front_rows(stats) if front_only else list(stats)
+    for r in rows:
+        w.writerow(["" if r.get(c) is None else (repr(r[c]) if isinstance(r[c], float) else r[c]) for c in cols])
+    return buf.getvalue()
+
