@@ -45,8 +45,11 @@ import json
 import math
 import multiprocessing
 import os
+import signal
 import sys
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Iterator, Sequence
@@ -354,6 +357,47 @@ def _error_text(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}".splitlines()[0][:500]
 
 
+class _Interrupt:
+    """Ctrl-C during a campaign: finish the task at hand, store it, then stop (a second Ctrl-C stops at once).
+
+    CasADi polls Python's signal handlers during evaluation and turns a
+    KeyboardInterrupt raised there into an ordinary error; a deferred
+    handler keeps an interrupt from being recorded as a failed run.
+    """
+
+    requested = False
+
+    @classmethod
+    def handler(cls, signum, frame):
+        if cls.requested:
+            raise KeyboardInterrupt
+        cls.requested = True
+
+
+def _raise_if_interrupted() -> None:
+    if _Interrupt.requested:
+        raise KeyboardInterrupt
+
+
+@contextmanager
+def _deferred_interrupts():
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    _Interrupt.requested = False
+    old = signal.signal(signal.SIGINT, _Interrupt.handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+        _Interrupt.requested = False
+
+
+def _ignore_interrupts() -> None:
+    """Pool worker initializer: Ctrl-C is the parent's to handle."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 @dataclass(frozen=True)
 class Task:
     """One unit of work: some initial states of one law and case."""
@@ -373,6 +417,7 @@ def run_chunk(task: Task) -> list[dict]:
             summaries = simulate_many(law, cfgs, steps_per_period=ccfg.steps_per_period, batch=len(cfgs))
             return [summary_row(ccfg, law, case, st, s) for st, s in zip(task.states, summaries)]
         except Exception:  # isolate the failing run: a run's result does not depend on its batch
+            _raise_if_interrupted()
             if len(cfgs) == 1:
                 raise
             return [row for st in task.states for row in _run_task_safely(Task(ccfg, law, case, (st,)))]
@@ -382,6 +427,7 @@ def run_chunk(task: Task) -> list[dict]:
         try:
             rows.append(summary_row(ccfg, law, case, st, simulate(law, c).summary))
         except Exception as exc:  # recorded, the campaign goes on
+            _raise_if_interrupted()
             rows.append(_failed_row(ccfg, law, case, st, _error_text(exc), time.perf_counter() - t0))
     return rows
 
@@ -391,6 +437,7 @@ def _run_task_safely(task: Task) -> list[dict]:
     try:
         return run_chunk(task)
     except Exception as exc:
+        _raise_if_interrupted()
         wall = (time.perf_counter() - t0) / max(1, len(task.states))
         return [_failed_row(task.ccfg, task.law, task.case, st, _error_text(exc), wall) for st in task.states]
 
@@ -419,7 +466,7 @@ def _pool(tasks: Sequence[Task], workers: int) -> Iterator[list[dict]]:
     pending = list(tasks)
     breaks = 0
     while pending:
-        ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+        ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_ignore_interrupts)
         futs = {ex.submit(_run_task_safely, t): t for t in pending}
         broken = False
         try:
@@ -432,7 +479,10 @@ def _pool(tasks: Sequence[Task], workers: int) -> Iterator[list[dict]]:
                 pending.remove(futs[fut])
                 yield rows
         except BaseException:
+            procs = list((getattr(ex, "_processes", None) or {}).values())
             ex.shutdown(wait=False, cancel_futures=True)
+            for proc in procs:  # don't leave workers finishing abandoned tasks
+                proc.terminate()
             raise
         ex.shutdown(wait=True, cancel_futures=True)
         if broken:
@@ -536,13 +586,19 @@ def run_campaign(
         from tqdm import tqdm
 
         failures = 0
-        with tqdm(total=total, desc="montecarlo", unit="run", file=sys.stderr, disable=not progress) as bar:
-            bar.set_postfix(failures=0)
-            for rows in stream:
-                store.add_rows(rows)
-                failures += sum(r["status"] == "failed" for r in rows)
-                bar.update(len(rows))
-                bar.set_postfix(failures=failures)
+        try:
+            with _deferred_interrupts(), tqdm(
+                total=total, desc="montecarlo", unit="run", file=sys.stderr, disable=not progress
+            ) as bar:
+                bar.set_postfix(failures=0)
+                for rows in stream:
+                    store.add_rows(rows)
+                    _raise_if_interrupted()
+                    failures += sum(r["status"] == "failed" for r in rows)
+                    bar.update(len(rows))
+                    bar.set_postfix(failures=failures)
+        finally:
+            stream.close()  # stops the pool or cancels the Dask futures at once
         rows = store.rows(laws=ccfg.laws, cases=ccfg.cases, n=ccfg.n)
     finally:
         store.close()

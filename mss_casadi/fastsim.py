@@ -42,7 +42,6 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import math
 import os
 import shutil
 import subprocess

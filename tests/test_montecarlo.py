@@ -18,7 +18,7 @@ from mss_casadi.campaign import CampaignConfig, run_campaign, run_seed, sample_i
 from mss_casadi.cli import main
 from mss_casadi.config import Config
 from mss_casadi.errors import ConfigError
-from mss_casadi.stats import QUANTITIES, campaign_statistics, paired_fuel_ttest, row_value, table_csv, table_markdown
+from mss_casadi.stats import QUANTITIES, campaign_statistics, paired_fuel_ttest, table_csv, table_markdown
 from mss_casadi.store import RunStore
 
 N = 6
@@ -136,11 +136,15 @@ def test_dask_local_cluster_gives_identical_rows(serial, tmp_path):
     assert _same(res.rows, serial.rows)
 
 
-@pytest.mark.parametrize("sig, status", [(signal.SIGKILL, -signal.SIGKILL), (signal.SIGINT, 130)])
-def test_kill_and_resume_gives_the_rows_of_an_uninterrupted_run(serial, tmp_path, sig, status):
-    """SIGKILL (a killed process) and SIGINT to the process group (Ctrl-C) part-way, then resume."""
+@pytest.mark.parametrize(
+    "sig, status, workers",
+    [(signal.SIGKILL, -signal.SIGKILL, 0), (signal.SIGINT, 130, 0), (signal.SIGINT, 130, 2)],
+    ids=["kill-serial", "ctrl-c-serial", "ctrl-c-pool"],
+)
+def test_kill_and_resume_gives_the_rows_of_an_uninterrupted_run(serial, tmp_path, sig, status, workers):
+    """SIGKILL (a killed process) or SIGINT to the process group (Ctrl-C) part-way, then resume."""
     store = tmp_path / "killed.sqlite"
-    argv = ["montecarlo", "--n", str(N), "--seed", str(SMALL.seed), "--workers", "0", "--chunk", "1",
+    argv = ["montecarlo", "--n", str(N), "--seed", str(SMALL.seed), "--workers", str(workers), "--chunk", "1",
             "--store", str(store), "--out", str(tmp_path), "--no-figures", "--no-progress"]  # fmt: skip
     code = f"import sys; from mss_casadi.cli import main; sys.exit(main({argv!r}))"
     proc = subprocess.Popen(
@@ -166,6 +170,8 @@ def test_kill_and_resume_gives_the_rows_of_an_uninterrupted_run(serial, tmp_path
     assert proc.returncode == status, f"the campaign was not interrupted as expected: {err[-300:]}"
     if sig == signal.SIGINT:
         assert "interrupted; finished results are kept" in err and "Traceback" not in err
+    with RunStore(store, SMALL) as st:  # an interrupt is never recorded as a failed run
+        assert all(r["status"] != "failed" for r in st.rows())
     with RunStore(store, SMALL) as st:
         kept = st.count()
     assert 8 <= kept < len(serial.rows)
@@ -314,6 +320,30 @@ def test_cli_bad_input_is_a_clear_error(extra, message, tmp_path, capsys):
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
     assert time.monotonic() - t0 < 15  # the scheduler timeout is a few seconds
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"n": 0}, "n = 0 must be an integer >= 1"),
+        ({"seed": -1}, "seed = -1"),
+        ({"laws": ()}, "no laws given"),
+        ({"laws": ("ogl", "ogl")}, "repeat a name"),
+        ({"dispersion": "sigma"}, "dispersion = 'sigma'"),
+        ({"integrator": "euler"}, "integrator = 'euler'"),
+        ({"steps_per_period": 0}, "steps_per_period = 0"),
+    ],
+)
+def test_campaign_config_validates(kwargs, match):
+    with pytest.raises(ConfigError, match=match):
+        CampaignConfig(**kwargs)
+
+
+def test_run_campaign_rejects_bad_workers_and_chunk():
+    with pytest.raises(ConfigError, match="workers = -2"):
+        run_campaign(SMALL, None, workers=-2, progress=False)
+    with pytest.raises(ConfigError, match="chunk = 0"):
+        run_campaign(SMALL, None, chunk=0, progress=False)
 
 
 def test_cli_store_of_another_campaign_is_a_clear_error(serial, tmp_path, capsys):

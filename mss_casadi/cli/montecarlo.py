@@ -12,7 +12,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..campaign import CASES, DEFAULT_DISPERSION, DISPERSIONS, INTEGRATORS, CampaignConfig, run_campaign
+from ..campaign import DEFAULT_DISPERSION, DISPERSIONS, INTEGRATORS, CampaignConfig, run_campaign
 from ..config import Config, load_config
 from ..errors import ConfigError
 from ..fastsim import DEFAULT_STEPS_PER_PERIOD
