@@ -87,14 +87,26 @@ def campaign_from_args(args) -> CampaignConfig:
     )
 
 
-def write_tables(stats: dict, out: Path, labels: dict | None = None) -> list[Path]:
-    """Tables 2 and/or 3 as Markdown, LaTeX and CSV under ``out``."""
+def _test_line(test, case: str) -> str:
+    if test is None:
+        return "paired t-test (H1: fuel of aug. OSG > MSS-OTALG): not available (needs both laws)"
+    paper = f" (paper: t = {PAPER_T_STAT})" if case == "zero" else ""
+    return (
+        f"paired t-test (H1: fuel of aug. OSG > MSS-OTALG): t = {test.t:.2f}, p = {test.p:.3g}, n = {test.n}, "
+        f"mean difference {test.mean_difference_kg:.2f} kg{paper}"
+    )
+
+
+def write_tables(stats: dict, out: Path, labels: dict | None = None, tests: dict | None = None) -> list[Path]:
+    """Tables 2 and/or 3 as Markdown, LaTeX and CSV under ``out`` (with the t-test line of each case)."""
     files = []
+    tests = tests or {}
     for case in stats["cases"]:
         stem = out / f"montecarlo_table{TABLE_NUMBERS[case]}"
+        line = _test_line(tests.get(case), case)
         for ext, text in (
-            (".md", table_markdown(stats, case, labels)),
-            (".tex", table_latex(stats, case, labels)),
+            (".md", table_markdown(stats, case, labels) + "\n" + line + "\n"),
+            (".tex", table_latex(stats, case, labels) + "% " + line + "\n"),
             (".csv", table_csv(stats, case)),
         ):
             path = stem.with_suffix(ext)
@@ -120,7 +132,8 @@ def run(args) -> int:
     stats = campaign_statistics(res.rows, ccfg.laws, ccfg.cases)
     from ..plotting.common import LAW_LABELS
 
-    files = write_tables(stats, out, LAW_LABELS)
+    tests = {case: paired_fuel_ttest(res.rows, case) for case in ccfg.cases}
+    files = write_tables(stats, out, LAW_LABELS, tests)
     if not args.no_figures:
         from ..plotting.montecarlo import write_figures
 
@@ -140,11 +153,7 @@ def run(args) -> int:
               f"measured and paper\n")
         print(table_markdown(stats, case, LAW_LABELS))
     for case in ccfg.cases:
-        test = paired_fuel_ttest(res.rows, case)
-        if test is not None:
-            paper = f" (paper: t = {PAPER_T_STAT})" if case == "zero" else ""
-            print(f"paired t-test, {case}: H1 fuel(aug. OSG) > fuel(MSS-OTALG): t = {test.t:.2f}, "
-                  f"p = {test.p:.3g}, n = {test.n}, mean difference {test.mean_difference_kg:.2f} kg{paper}")
+        print(f"{case}: {_test_line(tests[case], case)}")
     print("\nwritten: " + ", ".join(str(f) for f in files))
     sys.stdout.flush()
     return 0
