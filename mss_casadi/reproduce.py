@@ -96,7 +96,75 @@ def _checks(cfg: Config, out: Path, quick: bool, workers: int | None, progress: 
     }
 
 
-STEPS: list[Step] = [Step("nominal", _nominal), Step("compare", _compare), Step("checks", _checks)]
+#: Monte Carlo states of the full and the quick reproduction, and of the quick gap study.
+FULL_N, QUICK_N, QUICK_GAP_N = 300, 30, 10
+CAMPAIGN_SEED = 0
+
+
+def _campaign(cfg: Config, n: int):
+    from .campaign import CampaignConfig
+
+    return CampaignConfig(n=n, seed=CAMPAIGN_SEED, base=cfg)
+
+
+def _store(out: Path) -> Path:
+    return out / "campaign.sqlite"
+
+
+def _montecarlo(cfg: Config, out: Path, quick: bool, workers: int | None, progress: bool) -> dict:
+    from .campaign import run_campaign
+    from .cli.montecarlo import write_tables
+    from .plotting.common import LAW_LABELS
+    from .plotting.montecarlo import write_figures
+    from .stats import TABLE_NUMBERS, campaign_statistics, paired_fuel_ttest, table_markdown
+
+    ccfg = _campaign(cfg, QUICK_N if quick else FULL_N)
+    res = run_campaign(ccfg, _store(out), workers=workers, progress=progress)
+    stats = campaign_statistics(res.rows, ccfg.laws, ccfg.cases)
+    tests = {case: paired_fuel_ttest(res.rows, case) for case in ccfg.cases}
+    files = write_tables(stats, out, LAW_LABELS, tests) + write_figures(res.rows, ccfg.cases, ccfg.laws, out)
+    md = [f"Campaign {ccfg.campaign_id}: n = {ccfg.n}, seed = {ccfg.seed}, Table 1 read as {ccfg.dispersion}; "
+          f"{len(res.rows)} runs in [{_store(out).name}]({_store(out).name}).\n"]
+    for case, fig in (("zero", "landingDispersion_0aP"), ("perturbed", "landingDispersion_aP")):
+        t = tests[case]
+        tline = f"Paired t-test, H1: aug. OSG fuel > MSS-OTALG fuel: t = {t.t:.2f}, p = {t.p:.3g}, n = {t.n}" if t else ""
+        if case == "zero":
+            tline += " (paper: t = 14.35)"
+        md.append(
+            f"## Table {TABLE_NUMBERS[case]} and Fig. {fig} ({'a_p = 0' if case == 'zero' else 'a_p != 0'})\n\n"
+            f"{table_markdown(stats, case, LAW_LABELS)}\n{tline}\n\n![{fig}]({fig}.png)\n"
+        )
+    md.append("Touchdown dispersion in the xy plane (not in the paper):\n\n![xy](landingDispersion_xy.png)\n")
+    numbers = {"campaign_id": ccfg.campaign_id, "statistics": stats,
+               "t_tests": {c: (t.__dict__ if t else None) for c, t in tests.items()}}
+    return {"files": [str(f) for f in files], "numbers": numbers, "markdown": "\n".join(md)}
+
+
+def _gap(cfg: Config, out: Path, quick: bool, workers: int | None, progress: bool) -> dict:
+    from .gap import GapConfig, run_gap_study, table_markdown, write_tables
+    from .plotting.common import LAW_LABELS
+    from .plotting.gap import write_figures
+
+    gcfg = GapConfig(campaign=_campaign(cfg, QUICK_GAP_N if quick else FULL_N))
+    study = run_gap_study(gcfg, _store(out), workers=workers, progress=progress)
+    files = write_tables(study, out, LAW_LABELS) + write_figures(study, out)
+    md = (
+        "## Fuel-optimality gap (not in the paper)\n\n"
+        f"Reference: lossless convexification, open loop, nominal model; {gcfg.campaign.n} Monte Carlo states "
+        "and the nominal state. gap = law fuel / optimal fuel - 1.\n\n"
+        f"{table_markdown(study, LAW_LABELS)}\n\n![gap](gap_distribution.png)\n\n"
+        "![nominal optimum against the laws](gap_nominal_trajectories.png)\n"
+    )
+    return {"files": [str(f) for f in files], "numbers": study.to_dict(), "markdown": md}
+
+
+STEPS: list[Step] = [
+    Step("nominal", _nominal),
+    Step("compare", _compare),
+    Step("montecarlo", _montecarlo),
+    Step("gap", _gap),
+    Step("checks", _checks),
+]
 
 
 def package_versions() -> dict[str, str]:
