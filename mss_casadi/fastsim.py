@@ -61,12 +61,12 @@ from .dynamics import PARAM_SIZE, STATE_SIZE, closed_loop_functions
 from .errors import ConfigError
 from .guidance import check_law, guidance_function
 from .simulate import (
-    TOUCHDOWN_TOL,
     SimulationResult,
     Summary,
     Trajectory,
-    _trajectory,
+    trajectory_from_states,
     interval_layout,
+    locate_touchdown,
     summarize,
     thrust_error_draws,
 )
@@ -283,34 +283,13 @@ def _lane(law: str, cfg: Config, mcfg: Config, n_int: int) -> _Lane:
 
 
 def _locate_touchdown(F, xa, param, ta, L_hi, z_td):
-    """Safeguarded Newton on the period length L in (0, L_hi] so that r_z(ta + L) = z_td.
-
-    ``F`` is the single-run period function (its RK4 step is L / n). As in
-    :func:`mss_casadi.simulate.simulate`: Newton steps use dr_z/dL = v_z and
-    fall back to bisection when they leave the bracket. Returns (t, x).
-    """
+    """Touchdown inside the period starting at ``ta``: :func:`mss_casadi.simulate.locate_touchdown`
+    on the single-run period function ``F`` (its RK4 step is L / n). Returns (t, x)."""
 
     def run(L):
         return np.asarray(F(ta, xa, param, L)[0], dtype=float).ravel()
 
-    lo, hi = 0.0, L_hi
-    za, zb = xa[2] - z_td, run(L_hi)[2] - z_td
-    L = min(max(L_hi * za / (za - zb), 0.0), L_hi) if za - zb > 0 else 0.5 * L_hi
-    x = run(L)
-    for _ in range(60):
-        gz, vz = x[2] - z_td, x[5]
-        if gz > 0:
-            lo = L
-        else:
-            hi = L
-        L_new = L - gz / vz if vz < 0 else 0.5 * (lo + hi)
-        if not lo < L_new <= hi:
-            L_new = 0.5 * (lo + hi)
-        done = abs(L_new - L) < TOUCHDOWN_TOL or hi - lo < TOUCHDOWN_TOL
-        L = L_new
-        x = run(L)
-        if done:
-            break
+    L, x = locate_touchdown(run, xa[2], L_hi, z_td)
     return ta + L, x
 
 
@@ -446,7 +425,7 @@ def simulate_fast(law: str, cfg: Config | None = None, *, steps_per_period: int 
     ln = _lane(law, cfg, mcfg, n_int)
     (t, Xs, _, st, rs), = _run_batch(law, [ln], mcfg, steps_per_period)
     P = np.column_stack([ln.draws[np.minimum(np.maximum(np.arange(t.size) - 1, 0) // k, n_int - 1)], np.full(t.size, ln.amp)])
-    traj = _trajectory(law, cfg, t, Xs, P)
+    traj = trajectory_from_states(law, cfg, t, Xs, P)
     summary = summarize(law, cfg, traj, st, rs, time.perf_counter() - wall0)
     return SimulationResult(summary=summary, trajectory=traj, config=cfg)
 

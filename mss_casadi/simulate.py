@@ -34,6 +34,8 @@ __all__ = [
     "simulate",
     "summarize",
     "interval_layout",
+    "locate_touchdown",
+    "trajectory_from_states",
 ]
 
 TOUCHDOWN_TOL = 1e-9
@@ -164,21 +166,20 @@ def _run_interval(F: ca.Function, x0: np.ndarray, param: np.ndarray, t0: float, 
     return np.asarray(res["xf"])  # (STATE_SIZE, n_out)
 
 
-def _locate_touchdown(F1, xa, param, ta, L_hi, z_td):
-    """Safeguarded Newton on the step length L in (0, L_hi] so that r_z(ta + L) = z_td.
+def locate_touchdown(run, z_a: float, L_hi: float, z_td: float):
+    """Safeguarded Newton on the step length L in (0, L_hi] so that r_z(t_a + L) = z_td.
 
-    r_z(ta) > z_td >= r_z(ta + L_hi); Newton steps use dr_z/dL = v_z and fall
-    back to bisection when they leave the bracket. Returns (L, x(ta + L)).
+    ``run(L)`` integrates from the state at t_a (altitude ``z_a`` > z_td) over
+    a step of length L and returns the state; r_z(t_a + L_hi) <= z_td. Newton
+    steps use dr_z/dL = v_z and fall back to bisection when they leave the
+    bracket. Returns (L, x(t_a + L)), with L converged to 1e-9 s. Shared by
+    the CVODES simulator and the campaign integrator.
     """
     lo, hi = 0.0, L_hi
-    L = L_hi * 0.5
-    x_hi = _run_interval(F1, xa, param, ta, L_hi)[:, -1]
-    za, zb = xa[2] - z_td, x_hi[2] - z_td
-    if za - zb > 0:
-        L = min(max(L_hi * za / (za - zb), 0.0), L_hi)
-    x = x_hi
+    za, zb = z_a - z_td, run(L_hi)[2] - z_td
+    L = min(max(L_hi * za / (za - zb), 0.0), L_hi) if za - zb > 0 else 0.5 * L_hi
+    x = run(L)
     for _ in range(60):
-        x = _run_interval(F1, xa, param, ta, L)[:, -1]
         gz, vz = x[2] - z_td, x[5]
         if gz > 0:
             lo = L
@@ -187,11 +188,11 @@ def _locate_touchdown(F1, xa, param, ta, L_hi, z_td):
         L_new = L - gz / vz if vz < 0 else 0.5 * (lo + hi)
         if not lo < L_new <= hi:
             L_new = 0.5 * (lo + hi)
-        if abs(L_new - L) < TOUCHDOWN_TOL or hi - lo < TOUCHDOWN_TOL:
-            L = L_new
-            x = _run_interval(F1, xa, param, ta, L)[:, -1]
-            break
+        done = abs(L_new - L) < TOUCHDOWN_TOL or hi - lo < TOUCHDOWN_TOL
         L = L_new
+        x = run(L)
+        if done:
+            break
     return L, x
 
 
@@ -227,7 +228,9 @@ def simulate(law: str, cfg: Config | None = None) -> SimulationResult:
             if below.size:
                 j = below[0]
                 ta, xa = (tk[j - 1], X[:, j - 1]) if j > 0 else (t0, x)
-                Lh, xh = _locate_touchdown(F1, xa, param, ta, tk[j] - ta, z_td)
+                Lh, xh = locate_touchdown(
+                    lambda L: _run_interval(F1, xa, param, ta, L)[:, -1], xa[2], tk[j] - ta, z_td
+                )
                 for jj in range(j):
                     ts.append(tk[jj])
                     xs.append(X[:, jj])
@@ -243,12 +246,13 @@ def simulate(law: str, cfg: Config | None = None) -> SimulationResult:
             x = X[:, -1]
     except RuntimeError as exc:
         status, reason = "failed", f"integration failed: {exc}".splitlines()[0]
-    traj = _trajectory(law, cfg, np.array(ts), np.array(xs), np.array(ps))
+    traj = trajectory_from_states(law, cfg, np.array(ts), np.array(xs), np.array(ps))
     summary = summarize(law, cfg, traj, status, reason, time.perf_counter() - wall0)
     return SimulationResult(summary=summary, trajectory=traj, config=cfg)
 
 
-def _trajectory(law: str, cfg: Config, t: np.ndarray, X: np.ndarray, P: np.ndarray) -> Trajectory:
+def trajectory_from_states(law: str, cfg: Config, t: np.ndarray, X: np.ndarray, P: np.ndarray) -> Trajectory:
+    """A :class:`Trajectory` with every guidance diagnostic, from states X (N, 10) and parameters P (N, 4) at t."""
     _, diag = closed_loop_functions(law, cfg)
     n = t.size
     out = diag.map(n)(t[None, :], X.T, P.T)
