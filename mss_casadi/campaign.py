@@ -7,8 +7,8 @@ run finishes (:mod:`mss_casadi.store`) and resumes where it stopped.
 Initial states (Table 1 of the paper): normal, mean (0, 0, 2500) m and
 (0, 0, -80) m/s, spread (2200, 2200, 400) m and (80, 80, 20) m/s, m0 fixed.
 The "SD" row is read as standard deviations (``dispersion="sd"``) or as
-variances (``dispersion="variance"``: sd = sqrt of each entry), formulation
-notes item 10.
+variances (``dispersion="variance"``: sd = sqrt of each entry), README
+deviation 10.
 
 Exclusion rule (documented, never silent): draws are taken one after another
 from one generator; a draw is *rejected and redrawn* when
@@ -89,7 +89,7 @@ __all__ = [
 TABLE1_MEAN = (0.0, 0.0, 2500.0, 0.0, 0.0, -80.0)
 #: Table 1: the "SD" row of (x, y, z, v_x, v_y, v_z).
 TABLE1_SPREAD = (2200.0, 2200.0, 400.0, 80.0, 80.0, 20.0)
-#: Readings of Table 1's "SD" row (formulation notes item 10).
+#: Readings of Table 1's "SD" row (README, deviation 10).
 DISPERSIONS = ("sd", "variance")
 #: Default reading, chosen from the evidence of both campaigns (see the README).
 DEFAULT_DISPERSION = "sd"
@@ -144,7 +144,7 @@ class CampaignConfig:
     cases: tuple[str, ...] = CASES
     """"zero" (a_p = 0) and/or "perturbed" (a_p != 0)."""
     dispersion: str = DEFAULT_DISPERSION
-    """Reading of Table 1's "SD" row: "sd" or "variance" (notes item 10)."""
+    """Reading of Table 1's "SD" row: "sd" or "variance" (README, deviation 10)."""
     integrator: str = "fast"
     """"fast" (compiled RK4, :mod:`mss_casadi.fastsim`) or "cvodes" (:func:`mss_casadi.simulate.simulate`)."""
     steps_per_period: int = DEFAULT_STEPS_PER_PERIOD

@@ -73,7 +73,7 @@ __all__ = [
 REL_TOL = 1e-9
 #: Tolerance of the CVODES comparison, relative to |s1(0)|.
 CVODES_TOL = 1e-9
-#: Lambda values at which eq. (V2dotFin) is checked (notes item 3).
+#: Lambda values at which eq. (V2dotFin) is checked (README, deviation 3).
 FIN_LAMBDAS = (2.0, 3.0, 1.5, 2.5, 4.0)
 #: Grids scanned for the PFTS constants p1 > 1 and theta in (0, 1) (the paper leaves them free).
 P1_GRID = (1.1, 1.5, 2.0, 3.0, 5.0, 8.0, 12.0, 20.0)
@@ -88,7 +88,7 @@ class CheckResult:
 
     ``passed`` says whether the identity or inequality holds on the sample
     (largest relative residual <= :data:`REL_TOL`); ``expected`` whether the
-    paper and the formulation notes say it should. A check whose ``passed``
+    paper and the README deviations say it should. A check whose ``passed``
     differs from ``expected`` is a defect in the project's expressions.
     """
 
@@ -348,7 +348,7 @@ def _s2dot_jacobian(model, cfg, law_cfg, s, literal_gravity=False):
 def check_s2_dot(cfg: Config, pts: SamplePoints, model: Model = Model(), *, as_printed: bool = False) -> CheckResult:
     """Eq. (s2dot): s2-dot = a_c + g + (Lambda/t_go) v + (Lambda/t_go^2) r + a_p (a_p outside the bracket).
 
-    ``as_printed``: the paper's form, with a_p inside (Lambda/t_go^2)(r + a_p) (notes item 2).
+    ``as_printed``: the paper's form, with a_p inside (Lambda/t_go^2)(r + a_p) (README, deviation 2).
     """
     s = _Syms()
     g = ca.DM(cfg.planet.gravity)
@@ -463,7 +463,7 @@ def check_v2_dot_subbed(cfg: Config, pts: SamplePoints, model: Model = Model(), 
         gerrs.append(ge)
     E, S, G = (np.concatenate(x, axis=1) for x in (errs, scales, gerrs))
     g_rel = float(np.max(np.ravel(G) / np.maximum(np.ravel(S), 1e-300)))
-    law = "literal eq. (accMain) (extra - g)" if literal_gravity else "consistent law (notes item 1)"
+    law = "literal eq. (accMain) (extra - g)" if literal_gravity else "consistent law (README, deviation 1)"
     return _result(
         "v2_dot_subbed_literal" if literal_gravity else "v2_dot_subbed",
         "V2dotSubbed",
@@ -476,7 +476,7 @@ def check_v2_dot_subbed(cfg: Config, pts: SamplePoints, model: Model = Model(), 
 
 
 def check_literal_gravity_residual(cfg: Config, pts: SamplePoints, model: Model = Model()) -> CheckResult:
-    """Literal eq. (accMain): V2-dot - eq. (V2dotSubbed) = -s2^T g exactly (notes item 1)."""
+    """Literal eq. (accMain): V2-dot - eq. (V2dotSubbed) = -s2^T g exactly (README, deviation 1)."""
     s = _Syms()
     g = ca.DM(cfg.planet.gravity)
     Lambda = cfg.mss.Lambda
@@ -501,7 +501,7 @@ def check_v2_dot_fin(cfg: Config, pts: SamplePoints, model: Model = Model(), *, 
     """Eq. (V2dotFin): V2-dot = ((Lambda-4)/t_go) s2^T s2 + s2^T (p t_go^2/12 - Phi sat(s2) + a_p).
 
     Holds only for Lambda in {2, 3}; otherwise V2-dot - (V2dotFin) =
-    ((Lambda - 6) - (Lambda - 4) Lambda) s2^T r / t_go^2 (notes item 3).
+    ((Lambda - 6) - (Lambda - 4) Lambda) s2^T r / t_go^2 (README, deviation 3).
     """
     c = _with_lambda(cfg, Lambda)
     g = ca.DM(cfg.planet.gravity)
@@ -1104,7 +1104,7 @@ def scan_pfts_parameters(res, p1_grid=P1_GRID, theta_grid=THETA_GRID) -> tuple[t
 
 
 def table1_initial_states(n: int, seed: int, reading: str = "sd") -> list[tuple[tuple, tuple]]:
-    """n initial (r0, v0) drawn from Table 1's normal distribution; ``reading``: "sd" (the label) or "variance" (notes item 10)."""
+    """n initial (r0, v0) drawn from Table 1's normal distribution; ``reading``: "sd" (the label) or "variance" (README, deviation 10)."""
     if reading not in ("sd", "variance"):
         raise ConfigError(f"Table 1 reading {reading!r} unknown; choose 'sd' or 'variance'")
     rng = np.random.Generator(np.random.PCG64(seed))
@@ -1218,7 +1218,7 @@ def markdown_report(results: list[CheckResult], evaluation: PFTSEvaluation | Non
         "Each identity is checked by differentiating the project's CasADi expressions (Jacobian along "
         "eq. (dynamics) with a_c the law's command, partial in t included) and comparing with the paper's "
         f"equation at random points; relative tolerance {REL_TOL:g}. 'Expected' is what the paper and the "
-        "formulation notes say; a row whose result differs from it is a defect. The project's MSS-OTALG uses "
+        "README deviations say; a row whose result differs from it is a defect. The project's MSS-OTALG uses "
         "sat(s2/eps) for sgn(s2): identities with that term put the same sat term on both sides.",
         "",
         "| check | equation | kind | expected | result | max rel. residual | conditions |",

@@ -5,7 +5,7 @@ nominal initial state by default), with or without the atmospheric
 perturbation of Sec. 5.3.2, and returns a :class:`Comparison`. Its table
 (:meth:`Comparison.rows`) is read field by field from the simulator's
 :class:`~mss_casadi.simulate.Summary` objects, never recomputed, and sets the
-paper's single-run values of Sec. 5.3.1 (formulation notes, section 5) in the
+paper's single-run values of Sec. 5.3.1 (the paper, Sec. 5.3.1) in the
 adjacent columns. The paper gives single-run numbers only for a_p = 0; for the
 perturbed case those columns stay empty.
 

@@ -7,8 +7,8 @@ sections below (``[vehicle]``, ``[planet]``, ``[terrain]``, ``[barrier]``,
 ``[mss]``, ``[aug_osg]``, ``[scenario]``, ``[simulation]``); unknown tables or
 keys are errors.
 
-The defaults are those of Sec. 5.1 of the paper (see
-``../shared/notes/formulation.md`` section 1 for the table).
+The defaults are those of Sec. 5.1 of the paper; where the paper is silent or
+ambiguous, the README section "Deviations from the paper" gives the choice.
 """
 
 from __future__ import annotations
@@ -45,10 +45,10 @@ __all__ = [
 NOMINAL_R0 = (1051.86, 562.15, 2459.07)
 NOMINAL_V0 = (-165.0, -26.91, 9.45)
 
-#: Vertical-barrier rules (formulation notes, item 5).
+#: Vertical-barrier rules (README, deviation 5).
 VERTICAL_RULES = ("gated", "footprint")
 
-#: Rules for the default disturbance bound a_pmax of eq. (phi_i_FINAL) (notes item 4).
+#: Rules for the default disturbance bound a_pmax of eq. (phi_i_FINAL) (README, deviation 4).
 A_PMAX_RULES = ("gravity", "thrust")
 
 
@@ -141,7 +141,7 @@ class Vehicle(_Section):
     isp: float = 225.0
     """Specific impulse I_sp [s]."""
     t_max: float = 31000.0
-    """Maximum thrust magnitude T_max [N] (norm limit, notes item 7)."""
+    """Maximum thrust magnitude T_max [N] (norm limit, README deviation 7)."""
     m0: float = 1905.0
     """Initial (wet) mass [kg]."""
     tau: float = 0.0556
@@ -304,7 +304,7 @@ class MSSGains(_Section):
     """MSS-OTALG gains: eq. (surf2) Lambda, eq. (phi_i_FINAL) k1, k2, a_pmax, boundary layer eps."""
 
     Lambda: float = 2.0
-    """Virtual-controller exponent Lambda > 1 (Theorem 1); eq. (V2dotFin) needs 2 or 3 (notes item 3)."""
+    """Virtual-controller exponent Lambda > 1 (Theorem 1); eq. (V2dotFin) needs 2 or 3 (README, deviation 3)."""
     k1: float = 0.8
     """Sliding-gain weight on the divert term, k1 >= 0."""
     k2: float = 0.2
@@ -315,7 +315,7 @@ class MSSGains(_Section):
     """Disturbance bound a_pmax [m/s^2]; when omitted it follows ``a_pmax_rule``."""
     a_pmax_rule: str = "gravity"
     """Default for a_pmax: "gravity" (|g|, the value whose nominal run reproduces the paper's event
-    times, see README) or "thrust" (0.3 T_max / (m0 - 450 kg), the authors' later code, notes item 4)."""
+    times, see README) or "thrust" (0.3 T_max / (m0 - 450 kg), the authors' later code, README deviation 4)."""
 
     _section = "mss"
 
@@ -335,7 +335,7 @@ class MSSGains(_Section):
 
 @dataclass(frozen=True)
 class AugOSGGains(_Section):
-    """Augmented optimal sliding guidance (reconstruction, notes section 3)."""
+    """Augmented optimal sliding guidance (reconstruction, README, deviation 11)."""
 
     phi: float = 1.8
     """Constant per-axis sliding gain Phi_OSG [m/s^2], >= 0. 1.8 brings every axis of s inside the
@@ -378,7 +378,7 @@ class Scenario(_Section):
     thrust_error_bound: float = 0.05
     """Half-width of the uniform per-axis thrust error (0.05 = +-5 %)."""
     thrust_error_interval: float = 0.1
-    """Each draw is held for this long [s] (notes item 7)."""
+    """Each draw is held for this long [s] (README, deviation 7)."""
     seed: int = 0
     """Seed of the thrust-error draws."""
 
@@ -413,7 +413,7 @@ class SimOptions(_Section):
     touchdown_altitude: float = 0.05
     """Stop when r_z falls to this altitude [m] (Sec. 5.1)."""
     t_go_min: float = 0.01
-    """Floor on t_go in every 1/t_go term [s] (notes item 8)."""
+    """Floor on t_go in every 1/t_go term [s] (README, deviation 8)."""
     rtol: float = 1e-10
     """CVODES relative tolerance (terminal summaries converge to ~1e-6 kg, 1e-9 m/s at the default)."""
     atol: float = 1e-10
@@ -467,7 +467,7 @@ class Config:
     @property
     def a_pmax(self) -> float:
         """Disturbance bound of eq. (phi_i_FINAL): ``mss.a_pmax`` if given, else by ``mss.a_pmax_rule``:
-        |g| ("gravity") or 0.3 T_max / (m0 - 450 kg) ("thrust", notes item 4)."""
+        |g| ("gravity") or 0.3 T_max / (m0 - 450 kg) ("thrust", README deviation 4)."""
         if self.mss.a_pmax is not None:
             return self.mss.a_pmax
         if self.mss.a_pmax_rule == "gravity":

@@ -5,7 +5,7 @@ thrust acceleration. Parameters ``p = [e (3), amp]``: the per-axis thrust
 error of the current hold interval and the perturbation amplitude.
 
 * Lag (Sec. 5.1): a-dot = (a_cmd - a) / tau (``vehicle.lag = false``: a = a_cmd).
-* Thrust (notes item 7): T = m a, norm clipped at T_max (unless ``vehicle.clip``
+* Thrust (README, deviation 7): T = m a, norm clipped at T_max (unless ``vehicle.clip``
   is false), then each axis scaled
   by (1 + e_i), e_i uniform in [-b, b] and held over an interval.
 * Perturbation (Sec. 5.3.2): a_p = amp * (T / m) * sin(omega t), taken of the
@@ -47,7 +47,7 @@ def safe_norm(x):
 
 
 def clipped_thrust(a, m, t_max):
-    """T = m a with its norm clipped at T_max (one gimballed engine, notes item 7)."""
+    """T = m a with its norm clipped at T_max (one gimballed engine, README deviation 7)."""
     thrust = m * a
     return thrust * ca.fmin(1.0, t_max / safe_norm(thrust))
 

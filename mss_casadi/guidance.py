@@ -24,11 +24,11 @@ Laws (labels of ``mss-otalg.tex``):
 * ``otalg``: eq. (aOptimal);
 * ``mss-otalg``: eq. (accMain) in its consistent form
   a_c = a_OTALG - Phi sat(s2 / eps), the gain of eq. (phi_i_FINAL)
-  (formulation notes, item 1: a_OTALG already compensates gravity, so the
+  (README, deviation 1: a_OTALG already compensates gravity, so the
   literal "- g" of eq. (accMain) is not applied; ``literal_gravity=True``
   builds the literal form for the symbolic checks);
 * ``aug-osg``: the reconstructed augmented optimal sliding guidance
-  (formulation notes, section 3).
+  (README, deviation 11).
 """
 
 from __future__ import annotations
@@ -72,7 +72,7 @@ def check_law(name: str) -> str:
 
 
 def time_to_go(t, t_f, t_go_min):
-    """t_go = t_f - t (eq. classical_acc), floored at t_go_min (notes item 8)."""
+    """t_go = t_f - t (eq. classical_acc), floored at t_go_min (README, deviation 8)."""
     return ca.fmax(t_f - t, t_go_min)
 
 
@@ -109,7 +109,7 @@ def saturation(s, eps):
 def zhang_altitude_penalty(h, t_go, c, d):
     """Zhang et al. (2017) eq. (28): c (h^2 - u) t_go^2 / (24 (h^2 + u)^2), u = d^2 / 3.
 
-    ``h`` is the height above the vertical barrier (notes, section 3).
+    ``h`` is the height above the vertical barrier (README, deviation 11).
     """
     u = d * d / 3.0
     return c * (h * h - u) * t_go**2 / (24.0 * (h * h + u) ** 2)

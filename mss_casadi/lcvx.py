@@ -1,7 +1,7 @@
 """Fuel-optimal reference trajectory by lossless convexification (Acikmese & Ploen 2007).
 
 The paper never compares its laws with the true fuel optimum; this module
-computes it (formulation notes, section 4). Labels "AP07 (n)" refer to the
+computes it (README, section on the fuel-optimal reference). Labels "AP07 (n)" refer to the
 equations of B. Acikmese and S. R. Ploen, "Convex programming approach to
 powered descent guidance for Mars landing", JGCD 30(5), 2007.
 
@@ -32,7 +32,7 @@ position ``r``, velocity ``v`` and ``z = ln m`` (one per node).
   optional dry mass ``z_N >= ln m_dry``, optional glide slope (AP07 (9)),
   optional altitude floor, optional terrain (below). Objective: maximise z_N.
 
-**Re-linearisation** (formulation notes, pitfall 1): AP07's single expansion
+**Re-linearisation** (the first pitfall of AP07 on long horizons): AP07's single expansion
 about the max-burn profile is very conservative on long horizons. The first
 solve uses AP07's profile (falling back to the constant profile z0 = ln m0
 when that is infeasible); each following solve expands about the previous
@@ -988,7 +988,7 @@ def solve_reference(r0, v0, m0=None, tf=None, *, vehicle: Vehicle | None = None,
 
 
 def ap07_case() -> dict:
-    """The classic test case of AP07 (formulation notes, section 4), x downrange and z up.
+    """The classic test case of AP07 (README, section on the fuel-optimal reference), x downrange and z up.
 
     Returns a dict with ``vehicle`` (dry mass 1505 kg, T_max = 6 x 3100 cos 27 deg),
     ``planet``, ``r0``, ``v0``, ``m0`` and ``options`` (rho1 = 0.3 T_max,

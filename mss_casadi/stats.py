@@ -61,7 +61,7 @@ TABLE_QUANTITIES = ("fuel_used_kg", "dx_m", "dy_m", "dvz_mps")
 #: Paper table number of each case.
 TABLE_NUMBERS = {"zero": 2, "perturbed": 3}
 
-#: Tables 2 (a_p = 0) and 3 (a_p != 0) of the paper: (mean, sd) per law and quantity (formulation notes sec. 5).
+#: Tables 2 (a_p = 0) and 3 (a_p != 0) of the paper: (mean, sd) per law and quantity (the paper, Tables 2 and 3).
 PAPER_TABLES = {
     "zero": {
         "mss-otalg": {"fuel_used_kg": (366.67, 12.72), "dx_m": (1.65e-5, 6.25e-4), "dy_m": (4.37e-5, 6.48e-4), "dvz_mps": (-3.32e-2, 8.29e-2)},

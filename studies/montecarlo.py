@@ -1,5 +1,5 @@
 """Monte Carlo study of Sec. 5.3 (Tables 2 and 3, Figs. landingDispersion_0aP and landingDispersion_aP)
-under both readings of Table 1's "SD" row (formulation notes item 10).
+under both readings of Table 1's "SD" row (README, deviation 10).
 
     python studies/montecarlo.py [--out DIR] [any other option of `mss-casadi montecarlo`]
 

@@ -1,4 +1,4 @@
-"""Tests of the symbolic checks: each check gives the paper's/notes' verdict, and wrong variants are caught."""
+"""Tests of the symbolic checks: each check gives the expected verdict, and wrong variants are caught."""
 
 from __future__ import annotations
 
@@ -53,7 +53,7 @@ def test_check_gives_expected_verdict(name, cfg, pts):
 
 
 def test_residual_of_literal_forms_is_the_predicted_one(cfg, pts):
-    """Notes items 1-3: the literal law leaves exactly -s2^T g, Lambda != 2, 3 exactly c s2^T r / t_go^2."""
+    """README deviations 1-3: the literal law leaves exactly -s2^T g, Lambda != 2, 3 exactly c s2^T r / t_go^2."""
     lit = CHECKS["v2_dot_subbed_literal"](cfg, pts, Model())
     assert lit.details["residual_is_minus_s2Tg"]
     acc = CHECKS["v2_dot_acc_consistent"](cfg, pts, Model())

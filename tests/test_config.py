@@ -53,7 +53,7 @@ def test_defaults_are_the_papers():
     assert cfg.barrier.lambdas == (20.0, 6.0)
     # delta = 1.2 d* = 95.5 m (Sec. 5.1)
     assert cfg.barrier.vertical_margin == pytest.approx(95.5, abs=0.05)
-    # a_pmax: |g| by default (README, deviations), 0.3 T_max / (m0 - 450) on request (notes item 4)
+    # a_pmax: |g| by default (README, deviations), 0.3 T_max / (m0 - 450) on request (README, deviation 4)
     assert cfg.a_pmax == pytest.approx(3.7114)
     assert cfg.with_(mss={"a_pmax_rule": "thrust"}).a_pmax == pytest.approx(0.3 * 31000 / 1455)
     assert cfg.with_(mss={"a_pmax": 2.0}).a_pmax == 2.0

@@ -107,7 +107,7 @@ def test_relinearisation_converges(nominal_none_100):
     assert res.converged
     assert res.fuel_change_kg < 1e-3
     assert abs(res.fuel_history[-1] - res.fuel_history[-2]) < 1e-3
-    # pitfall of the notes: the single expansion about AP07's max-burn profile burns far more
+    # known pitfall: the single expansion about AP07's max-burn profile burns far more
     assert res.fuel_history[0] - res.fuel_history[-1] > 50.0
     assert res.iterations == len(res.fuel_history) >= 2
 

@@ -59,7 +59,7 @@ def run(args) -> int:
 
 
 def rule_comparison(cfg) -> str:
-    """Events of the nominal run under each vertical-barrier rule, next to the paper's (notes item 5)."""
+    """Events of the nominal run under each vertical-barrier rule, next to the paper's (README, deviation 5)."""
     from ..config import VERTICAL_RULES
     from ..nominal import event_table, nominal_study
 
