@@ -52,6 +52,12 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"mss-casadi {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into e.g. `head`: stop quietly
+        import os
+
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
     except KeyboardInterrupt:
         print(f"mss-casadi {args.command}: interrupted; finished results are kept", file=sys.stderr)
         return 130
