@@ -49,10 +49,10 @@ import signal
 import sys
 import threading
 import time
-from contextlib import contextmanager
+from contextlib import closing, contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Iterator, Sequence
+from typing import Callable, Iterator, Sequence
 
 import casadi as ca
 import numpy as np
@@ -81,6 +81,11 @@ __all__ = [
     "run_config",
     "run_chunk",
     "plan_tasks",
+    "execute",
+    "run_tasks",
+    "check_workers",
+    "default_workers",
+    "connect_scheduler",
     "run_campaign",
     "summary_row",
 ]
@@ -456,28 +461,28 @@ def plan_tasks(
 
 
 # -------------------------------------------------------------- executors
-def _serial(tasks: Sequence[Task]) -> Iterator[list[dict]]:
+def _serial(tasks: Sequence, run: Callable) -> Iterator:
     for t in tasks:
-        yield _run_task_safely(t)
+        yield run(t)
 
 
-def _pool(tasks: Sequence[Task], workers: int) -> Iterator[list[dict]]:
+def _pool(tasks: Sequence, workers: int, run: Callable) -> Iterator:
     ctx = multiprocessing.get_context("spawn")
-    pending = list(tasks)
+    pending = dict(enumerate(tasks))
     breaks = 0
     while pending:
         ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_ignore_interrupts)
-        futs = {ex.submit(_run_task_safely, t): t for t in pending}
+        futs = {ex.submit(run, t): i for i, t in pending.items()}
         broken = False
         try:
             for fut in cf.as_completed(futs):
                 try:
-                    rows = fut.result()
+                    result = fut.result()
                 except cf.process.BrokenProcessPool:
                     broken = True
                     continue
-                pending.remove(futs[fut])
-                yield rows
+                del pending[futs[fut]]
+                yield result
         except BaseException:
             procs = list((getattr(ex, "_processes", None) or {}).values())
             ex.shutdown(wait=False, cancel_futures=True)
@@ -528,6 +533,105 @@ def _dask(tasks: Sequence[Task], client) -> Iterator[list[dict]]:
             f.cancel()
 
 
+def default_workers() -> int:
+    return os.cpu_count() or 1
+
+
+def check_workers(workers) -> int:
+    """``workers`` (None: all cores) checked: 0 runs in this process, W >= 1 a pool of W processes."""
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
+        raise ConfigError(f"workers = {workers!r} must be 0 (in this process) or a positive number of processes")
+    return default_workers() if workers is None else workers
+
+
+def execute(tasks: Sequence, *, workers: int | None = None, client=None, run: Callable | None = None) -> Iterator:
+    """Run ``tasks`` and yield each one's result as it finishes (in completion order).
+
+    ``run`` (a picklable module-level function of one task) defaults to the
+    campaign's runner: a :class:`Task` gives its rows, a run that raises gives
+    a failed row with the reason. ``workers``: 0 runs in this process, W >= 1
+    a spawn pool of up to W processes that ignore Ctrl-C (default all cores; a
+    single task runs in this process); ``client``: a ``distributed.Client``
+    (campaign tasks only; a task Dask loses gives failed rows).
+
+    Ctrl-C while the results are read finishes the task at hand: its result is
+    yielded and the next request for a result raises KeyboardInterrupt (a
+    second Ctrl-C raises at once), so a caller that stores each result before
+    asking for the next loses no finished task. Close the iterator (or
+    exhaust it) to stop the pool or cancel the Dask futures at once.
+    """
+    workers = check_workers(workers)
+    if client is not None:
+        if run is not None:
+            raise ValueError("a Dask client runs campaign tasks only; leave run=None")
+        stream = _dask(tasks, client)
+    elif workers == 0 or len(tasks) <= 1:
+        stream = _serial(tasks, run or _run_task_safely)
+    else:
+        stream = _pool(tasks, min(workers, len(tasks)), run or _run_task_safely)
+    return _until_interrupted(stream)
+
+
+def _until_interrupted(stream: Iterator) -> Iterator:
+    try:
+        with _deferred_interrupts():
+            for result in stream:
+                yield result
+                _raise_if_interrupted()
+    finally:
+        stream.close()
+
+
+def _failed_runs(rows: Sequence[dict]) -> int:
+    return sum(r["status"] == "failed" for r in rows)
+
+
+def run_tasks(
+    tasks: Sequence,
+    store: Callable[[list], None],
+    *,
+    workers: int | None = None,
+    client=None,
+    run: Callable | None = None,
+    total: int | None = None,
+    desc: str = "montecarlo",
+    unit: str = "run",
+    failures: Callable[[list], int] | None = _failed_runs,
+    progress: bool = True,
+    **postfix,
+) -> int:
+    """:func:`execute` ``tasks``, hand each result to ``store`` as it arrives, under one progress bar.
+
+    The bar (stderr) advances by ``len(result)`` per task towards ``total``
+    (default: the number of states of the campaign tasks) and shows the
+    failures counted by ``failures(result)`` (default: rows with status
+    "failed"; None: not shown) beside the ``postfix`` fields. Returns the
+    number of failures.
+    """
+    from tqdm import tqdm
+
+    if total is None:
+        total = sum(len(t.states) for t in tasks)
+    failed = 0
+
+    def shown() -> dict:
+        return {**postfix, "failures": failed} if failures is not None else postfix
+
+    with closing(execute(tasks, workers=workers, client=client, run=run)) as stream, tqdm(
+        total=total, desc=desc, unit=unit, file=sys.stderr, disable=not progress
+    ) as bar:
+        if shown():
+            bar.set_postfix(**shown())
+        for result in stream:
+            store(result)
+            if failures is not None:
+                failed += failures(result)
+            bar.update(len(result))
+            if shown():
+                bar.set_postfix(**shown())
+    return failed
+
+
 # --------------------------------------------------------------- campaign
 @dataclass
 class CampaignResult:
@@ -540,10 +644,6 @@ class CampaignResult:
     """Runs computed by this call (the others were already stored)."""
     wall_time_s: float
     store_path: Path | None = None
-
-
-def default_workers() -> int:
-    return os.cpu_count() or 1
 
 
 def run_campaign(
@@ -564,9 +664,7 @@ def run_campaign(
     """
     from .store import RunStore  # store imports campaign for CampaignConfig
 
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
-        raise ConfigError(f"workers = {workers!r} must be 0 (in this process) or a positive number of processes")
-    workers = default_workers() if workers is None else workers
+    workers = check_workers(workers)
     default_chunk = DEFAULT_BATCH if ccfg.integrator == "fast" else 4
     chunk = default_chunk if chunk is None else _positive_int("chunk", chunk, default_chunk)
     wall0 = time.perf_counter()
@@ -576,29 +674,7 @@ def run_campaign(
     try:
         store.record_rejections(rejected)
         tasks = plan_tasks(ccfg, states, store.done_keys(), chunk)
-        total = sum(len(t.states) for t in tasks)
-        if client is not None:
-            stream = _dask(tasks, client)
-        elif workers == 0 or len(tasks) <= 1:
-            stream = _serial(tasks)
-        else:
-            stream = _pool(tasks, min(workers, len(tasks)))
-        from tqdm import tqdm
-
-        failures = 0
-        try:
-            with _deferred_interrupts(), tqdm(
-                total=total, desc="montecarlo", unit="run", file=sys.stderr, disable=not progress
-            ) as bar:
-                bar.set_postfix(failures=0)
-                for rows in stream:
-                    store.add_rows(rows)
-                    _raise_if_interrupted()
-                    failures += sum(r["status"] == "failed" for r in rows)
-                    bar.update(len(rows))
-                    bar.set_postfix(failures=failures)
-        finally:
-            stream.close()  # stops the pool or cancels the Dask futures at once
+        run_tasks(tasks, store.add_rows, workers=workers, client=client, desc="montecarlo", progress=progress)
         rows = store.rows(laws=ccfg.laws, cases=ccfg.cases, n=ccfg.n)
     finally:
         store.close()
@@ -609,7 +685,7 @@ def run_campaign(
         states=states,
         rejected=rejected,
         rows=rows,
-        executed=total,
+        executed=sum(len(t.states) for t in tasks),
         wall_time_s=time.perf_counter() - wall0,
         store_path=Path(store_path) if store_path else None,
     )

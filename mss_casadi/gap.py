@@ -61,23 +61,21 @@ scenario's seed) like the nominal and comparison studies.
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import dataclasses
+import functools
 import hashlib
 import json
 import math
-import multiprocessing
 import sqlite3
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterator, Sequence
+from typing import Sequence
 
 import numpy as np
 
 from .barriers import terrain_height
-from .campaign import CampaignConfig, InitialState, default_workers, run_campaign
+from .campaign import CampaignConfig, InitialState, check_workers, run_campaign, run_tasks
 from .config import Config
 from .errors import ConfigError
 from .lcvx import LCVXProblem, LCVXResult
@@ -317,19 +315,6 @@ def _reference_task(gcfg: GapConfig, states: Sequence[tuple[str, tuple, tuple, f
     return out
 
 
-def _pool_stream(gcfg: GapConfig, chunks: list, workers: int) -> Iterator[list[tuple]]:
-    ctx = multiprocessing.get_context("spawn")
-    ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
-    try:
-        futs = [ex.submit(_reference_task, gcfg, c) for c in chunks]
-        for fut in cf.as_completed(futs):
-            yield fut.result()
-    except BaseException:
-        ex.shutdown(wait=False, cancel_futures=True)
-        raise
-    ex.shutdown(wait=True)
-
-
 def run_references(
     gcfg: GapConfig,
     states: Sequence[tuple[tuple, tuple]],
@@ -344,13 +329,17 @@ def run_references(
     ``workers``: 0 in this process, W >= 1 a spawn process pool (default all
     cores). Returns (one ``{kind: payload}`` per state, number computed now).
     """
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
-        raise ConfigError(f"workers = {workers!r} must be 0 (in this process) or a positive number of processes")
-    workers = default_workers() if workers is None else workers
+    workers = check_workers(workers)
     m0 = gcfg.base.vehicle.m0
     settings = json.dumps(gcfg.reference_settings(), sort_keys=True)
     keys = [_state_key(settings, r0, v0, m0) for r0, v0 in states]
     cache = ReferenceCache(cache_path)
+
+    def store(items: list[tuple]) -> None:
+        cache.put_many(items)
+        for k, *_, refs in items:
+            found[k] = refs
+
     try:
         found = cache.get_many(keys)
         todo, seen = [], set()
@@ -359,18 +348,8 @@ def run_references(
                 todo.append((k, tuple(r0), tuple(v0), m0))
                 seen.add(k)
         chunks = [todo[i : i + chunk] for i in range(0, len(todo), chunk)]
-        if workers == 0 or len(chunks) <= 1:
-            stream = (_reference_task(gcfg, c) for c in chunks)
-        else:
-            stream = _pool_stream(gcfg, chunks, min(workers, len(chunks)))
-        from tqdm import tqdm
-
-        with tqdm(total=len(todo), desc="gap references", unit="state", file=sys.stderr, disable=not progress) as bar:
-            for items in stream:
-                cache.put_many(items)
-                for k, *_, refs in items:
-                    found[k] = refs
-                bar.update(len(items))
+        run_tasks(chunks, store, workers=workers, run=functools.partial(_reference_task, gcfg), total=len(todo),
+                  desc="gap references", unit="state", failures=None, progress=progress)
     finally:
         cache.close()
     return [found[k] for k in keys], len(todo)

@@ -1,9 +1,14 @@
-"""Embedded SQLite store of a Monte Carlo campaign: one row per run, written as runs finish.
+"""Embedded SQLite store of Monte Carlo campaigns: one row per run, written as runs finish.
 
-The file holds exactly one campaign, named by the hash of its configuration
+A file holds exactly one campaign, named by the hash of its configuration
 (:attr:`mss_casadi.campaign.CampaignConfig.campaign_id`); opening it with a
 different configuration is a :class:`~mss_casadi.errors.ConfigError` that
-names the settings that differ. The database runs in WAL mode and every
+names the settings that differ. A file of several campaigns (the gain
+sweep's) is opened with ``multi=True``, one :class:`RunStore` per campaign:
+its ``meta`` table names the owner :data:`MULTI_OWNER` instead of a campaign
+id, and the table ``sweep_points`` lists each campaign id with its identity;
+rows, rejected draws and resumption work as in a single-campaign file, keyed
+by the campaign id. The two kinds of file refuse each other. The database runs in WAL mode and every
 finished task is committed at once, so a Ctrl-C, a killed worker or a killed
 process loses no finished run; :meth:`RunStore.done_keys` tells a resumed
 campaign what is already there.
@@ -23,9 +28,11 @@ from typing import Sequence
 
 from .errors import ConfigError
 
-__all__ = ["RunStore", "RUN_COLUMNS", "ROW_KEYS", "SCHEMA_VERSION"]
+__all__ = ["RunStore", "RUN_COLUMNS", "ROW_KEYS", "SCHEMA_VERSION", "MULTI_OWNER"]
 
 SCHEMA_VERSION = 1
+#: Owner tag in the ``meta`` table of a file of several campaigns (``RunStore(..., multi=True)``).
+MULTI_OWNER = "sweep"
 
 #: (column, SQL type) of the runs table, in order.
 RUN_COLUMNS = (
@@ -129,14 +136,16 @@ def _unflatten(rec: Sequence) -> dict:
 
 
 class RunStore:
-    """The SQLite file of one campaign (``path`` None: an in-memory database).
+    """One campaign in a SQLite file (``path`` None: an in-memory database).
 
     ``campaign`` is a :class:`~mss_casadi.campaign.CampaignConfig` (anything
-    with ``campaign_id`` and ``identity()``).
+    with ``campaign_id`` and ``identity()``). ``multi``: the file holds
+    several campaigns (module docstring); open one store per campaign.
     """
 
-    def __init__(self, path: str | Path | None, campaign):
+    def __init__(self, path: str | Path | None, campaign, *, multi: bool = False):
         self.path = Path(path) if path else None
+        self.multi = bool(multi)
         self.campaign_id = campaign.campaign_id
         identity = campaign.identity()
         if self.path is not None:
@@ -156,7 +165,10 @@ class RunStore:
             raise ConfigError(
                 f"store {target!r} is not a usable SQLite database ({exc}); give another --store path"
             ) from None
-        self._claim(identity)
+        if self.multi:
+            self._join(identity)
+        else:
+            self._claim(identity)
 
     def _create(self) -> None:
         cols = ", ".join(f"{c} {t}" for c, t in RUN_COLUMNS)
@@ -175,18 +187,11 @@ class RunStore:
         return dict(self.db.execute("SELECT key, value FROM meta").fetchall())
 
     def _claim(self, identity: dict) -> None:
+        """Make the file this campaign's, or check that it is."""
         meta = self._meta()
         if "campaign_id" not in meta:
             with self.db:
-                self.db.executemany(
-                    "INSERT INTO meta (key, value) VALUES (?, ?)",
-                    [
-                        ("campaign_id", self.campaign_id),
-                        ("identity", json.dumps(identity, sort_keys=True)),
-                        ("schema_version", str(SCHEMA_VERSION)),
-                        ("created", time.strftime("%Y-%m-%dT%H:%M:%S%z")),
-                    ],
-                )
+                self._write_meta("INSERT", self.campaign_id, json.dumps(identity, sort_keys=True))
             return
         if meta["campaign_id"] != self.campaign_id:
             old = json.loads(meta.get("identity", "{}"))
@@ -201,6 +206,33 @@ class RunStore:
                 f"campaign {self.campaign_id} ({shown}); give another --store file, or the stored campaign's settings "
                 f"to resume it"
             )
+
+    def _join(self, identity: dict) -> None:
+        """Add this campaign to a file of several campaigns (making the file one if it is new)."""
+        owner = self._meta().get("campaign_id")
+        if owner is not None and owner != MULTI_OWNER:
+            raise ConfigError(
+                f"store {str(self.path)!r} holds the Monte Carlo campaign {owner}, not a sweep; give another --store file"
+            )
+        with self.db:
+            if owner is None:
+                kind = {"kind": "gain sweep, one campaign per grid point (table sweep_points)"}
+                self._write_meta("INSERT OR IGNORE", MULTI_OWNER, json.dumps(kind))
+            self.db.execute("CREATE TABLE IF NOT EXISTS sweep_points (campaign_id TEXT PRIMARY KEY, identity TEXT NOT NULL)")
+            self.db.execute(
+                "INSERT OR IGNORE INTO sweep_points VALUES (?, ?)", (self.campaign_id, json.dumps(identity, sort_keys=True))
+            )
+
+    def _write_meta(self, verb: str, owner: str, identity_text: str) -> None:
+        self.db.executemany(
+            f"{verb} INTO meta (key, value) VALUES (?, ?)",
+            [
+                ("campaign_id", owner),
+                ("identity", identity_text),
+                ("schema_version", str(SCHEMA_VERSION)),
+                ("created", time.strftime("%Y-%m-%dT%H:%M:%S%z")),
+            ],
+        )
 
     # --------------------------------------------------------------- access
     def done_keys(self) -> set[tuple[str, str, int]]:

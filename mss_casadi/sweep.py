@@ -11,10 +11,10 @@ law. Each point's campaign id is the campaign id of those settings, so a point
 with the default gains holds exactly the rows of the ``montecarlo`` campaign
 of the same seed.
 
-All points live in one SQLite file (:class:`SweepStore`, the run table of
-:mod:`mss_casadi.store` holding many campaign ids); a rerun plans only the
-missing (point, run) pairs, and all runs go through one executor with one
-progress bar.
+All points live in one SQLite file (:class:`SweepStore`, a
+:class:`~mss_casadi.store.RunStore` of a file of several campaigns); a rerun
+plans only the missing (point, run) pairs, and all runs go through one
+executor with one progress bar (:func:`mss_casadi.campaign.run_tasks`).
 
 Grid file layout (TOML; every key optional, omitted keys keep the defaults)::
 
@@ -60,23 +60,29 @@ avoidance: they are drawn hollow and red with their number of hits.
 from __future__ import annotations
 
 import itertools
-import json
 import math
-import sys
 import time
 import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Iterator, Sequence
+from typing import Sequence
 
 import numpy as np
 
-from . import campaign as _campaign
-from .campaign import DEFAULT_DISPERSION, DISPERSIONS, CampaignConfig, connect_scheduler, plan_tasks, sample_initial_states
+from .campaign import (
+    DEFAULT_DISPERSION,
+    DISPERSIONS,
+    CampaignConfig,
+    check_workers,
+    connect_scheduler,
+    plan_tasks,
+    run_tasks,
+    sample_initial_states,
+)
 from .config import Config
 from .errors import ConfigError
 from .fastsim import DEFAULT_BATCH
-from .store import SCHEMA_VERSION, RunStore
+from .store import RunStore
 
 __all__ = [
     "SWEEP_LAWS",
@@ -334,41 +340,11 @@ def point_campaign(grid: SweepGrid, point: SweepPoint, base: Config | None = Non
 
 
 # ----------------------------------------------------------------- store
-#: Owner tag of a sweep file in the ``meta`` table (a Monte Carlo store holds one campaign id there).
-SWEEP_OWNER = "sweep"
-
-
 class SweepStore(RunStore):
-    """:class:`~mss_casadi.store.RunStore` view of one grid point inside a sweep file.
+    """One grid point's campaign in a sweep file: :class:`~mss_casadi.store.RunStore` with ``multi=True``."""
 
-    The file's ``meta`` table names the owner ``"sweep"``; a table
-    ``sweep_points`` lists each point's campaign id with its identity. Rows,
-    rejected draws and resume work exactly as in a single-campaign store,
-    keyed by the point's campaign id.
-    """
-
-    def _claim(self, identity: dict) -> None:
-        meta = self._meta()
-        owner = meta.get("campaign_id")
-        if owner is not None and owner != SWEEP_OWNER:
-            raise ConfigError(
-                f"store {str(self.path)!r} holds the Monte Carlo campaign {owner}, not a sweep; give another --store file"
-            )
-        with self.db:
-            if owner is None:
-                self.db.executemany(
-                    "INSERT OR IGNORE INTO meta (key, value) VALUES (?, ?)",
-                    [
-                        ("campaign_id", SWEEP_OWNER),
-                        ("identity", json.dumps({"kind": "gain sweep, one campaign per grid point (table sweep_points)"})),
-                        ("schema_version", str(SCHEMA_VERSION)),
-                        ("created", time.strftime("%Y-%m-%dT%H:%M:%S%z")),
-                    ],
-                )
-            self.db.execute("CREATE TABLE IF NOT EXISTS sweep_points (campaign_id TEXT PRIMARY KEY, identity TEXT NOT NULL)")
-            self.db.execute(
-                "INSERT OR IGNORE INTO sweep_points VALUES (?, ?)", (self.campaign_id, json.dumps(identity, sort_keys=True))
-            )
+    def __init__(self, path: str | Path | None, campaign):
+        super().__init__(path, campaign, multi=True)
 
 
 # --------------------------------------------------------------- running
@@ -405,12 +381,10 @@ def run_sweep(
     ``campaign_options`` go to every point's :class:`CampaignConfig`
     (``integrator``, ``steps_per_period``). ``store_path`` None keeps rows in memory.
     """
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
-        raise ConfigError(f"workers = {workers!r} must be 0 (in this process) or a positive number of processes")
+    workers = check_workers(workers)
     if chunk is not None and (isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1):
         raise ConfigError(f"chunk = {chunk!r} must be a positive integer (runs per task); e.g. {DEFAULT_BATCH}")
     base = base or Config()
-    workers = _campaign.default_workers() if workers is None else workers
     chunk = chunk or min(grid.n, DEFAULT_BATCH)
     wall0 = time.perf_counter()
     points = grid_points(grid)
@@ -419,6 +393,11 @@ def run_sweep(
     states, rejected = sample_initial_states(campaigns[0])
     client = connect_scheduler(scheduler) if scheduler else None
     stores: dict[str, SweepStore] = {}
+
+    def store_rows(rows: list[dict]) -> None:
+        if rows:
+            stores[rows[0]["campaign_id"]].add_rows(rows)
+
     try:
         tasks = []
         for cc in campaigns:
@@ -428,19 +407,7 @@ def run_sweep(
                 st.record_rejections(rejected)
             tasks += plan_tasks(cc, states, st.done_keys(), chunk)
             st.db.commit()
-        total = sum(len(t.states) for t in tasks)
-        stream = _execute(tasks, workers, client)
-        from tqdm import tqdm
-
-        failures = 0
-        with tqdm(total=total, desc="sweep", unit="run", file=sys.stderr, disable=not progress) as bar:
-            bar.set_postfix(points=len(points), failures=0)
-            for rows in stream:
-                if rows:
-                    stores[rows[0]["campaign_id"]].add_rows(rows)
-                failures += sum(r["status"] == "failed" for r in rows)
-                bar.update(len(rows))
-                bar.set_postfix(points=len(points), failures=failures)
+        run_tasks(tasks, store_rows, workers=workers, client=client, desc="sweep", progress=progress, points=len(points))
         point_rows = [stores[cc.campaign_id].rows(laws=cc.laws, cases=cc.cases, n=cc.n) for cc in campaigns]
     finally:
         for st in stores.values():
@@ -453,19 +420,10 @@ def run_sweep(
         points=points,
         campaigns=campaigns,
         rows=point_rows,
-        executed=total,
+        executed=sum(len(t.states) for t in tasks),
         wall_time_s=time.perf_counter() - wall0,
         store_path=Path(store_path) if store_path else None,
     )
-
-
-def _execute(tasks, workers: int, client) -> Iterator[list[dict]]:
-    """The campaign module's executors over tasks of many campaigns (one pool for the whole sweep)."""
-    if client is not None:
-        return _campaign._dask(tasks, client)
-    if workers == 0 or len(tasks) <= 1:
-        return _campaign._serial(tasks)
-    return _campaign._pool(tasks, min(workers, len(tasks)))
 
 
 # ------------------------------------------------------------ statistics
