@@ -307,8 +307,8 @@ def run_config(ccfg: CampaignConfig, state: InitialState, case: str) -> Config:
 _NAN = float("nan")
 
 
-def summary_row(ccfg: CampaignConfig, law: str, case: str, state: InitialState, s: Summary) -> dict:
-    """One store row from a run's terminal summary."""
+def _run_key(ccfg: CampaignConfig, law: str, case: str, state: InitialState) -> dict:
+    """The columns that name a run: campaign, law, case, index, seed and initial state."""
     return {
         "campaign_id": ccfg.campaign_id,
         "law": law,
@@ -317,6 +317,13 @@ def summary_row(ccfg: CampaignConfig, law: str, case: str, state: InitialState, 
         "seed": run_seed(ccfg.seed, state.index),
         "r0": list(state.r0),
         "v0": list(state.v0),
+    }
+
+
+def summary_row(ccfg: CampaignConfig, law: str, case: str, state: InitialState, s: Summary) -> dict:
+    """One store row from a run's terminal summary."""
+    return {
+        **_run_key(ccfg, law, case, state),
         "status": s.status,
         "reason": s.reason,
         "fuel_used_kg": s.fuel_used_kg,
@@ -333,25 +340,19 @@ def summary_row(ccfg: CampaignConfig, law: str, case: str, state: InitialState, 
     }
 
 
+#: Result columns that a failed run has as NaN, in row order (the final state is a 3-vector).
+_RESULT_KEYS = ("fuel_used_kg", "touchdown_time_s", "final_position_m", "final_velocity_mps", "miss_distance_m",
+                "horizontal_miss_m", "min_terrain_clearance_m", "min_step_clearance_m")  # fmt: skip
+
+
 def _failed_row(ccfg: CampaignConfig, law: str, case: str, state: InitialState, reason: str, wall: float) -> dict:
+    """The row of a run that raised: its reason, NaN results, no terrain hit."""
+    nan = {k: [_NAN] * 3 if k.startswith("final_") else _NAN for k in _RESULT_KEYS}
     return {
-        "campaign_id": ccfg.campaign_id,
-        "law": law,
-        "case": case,
-        "idx": state.index,
-        "seed": run_seed(ccfg.seed, state.index),
-        "r0": list(state.r0),
-        "v0": list(state.v0),
+        **_run_key(ccfg, law, case, state),
         "status": "failed",
         "reason": reason,
-        "fuel_used_kg": _NAN,
-        "touchdown_time_s": _NAN,
-        "final_position_m": [_NAN] * 3,
-        "final_velocity_mps": [_NAN] * 3,
-        "miss_distance_m": _NAN,
-        "horizontal_miss_m": _NAN,
-        "min_terrain_clearance_m": _NAN,
-        "min_step_clearance_m": _NAN,
+        **nan,
         "terrain_violated": False,
         "peak_thrust_n": _NAN,
         "wall_time_s": wall,

@@ -33,6 +33,7 @@ __all__ = [
     "SimOptions",
     "Config",
     "load_config",
+    "read_toml",
     "config_from_dict",
     "config_to_toml",
     "NOMINAL_R0",
@@ -504,18 +505,22 @@ def config_from_dict(data: dict[str, Any]) -> Config:
     return Config(**kwargs)
 
 
-def load_config(path: str | Path) -> Config:
-    """Read a TOML configuration file; missing sections and keys keep the paper's defaults."""
+def read_toml(path: str | Path, what: str = "configuration file", fix: str = "check the path") -> dict[str, Any]:
+    """The tables of a TOML file; a ConfigError naming ``what`` (and the ``fix`` of a missing file) otherwise."""
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
-        raise ConfigError(f"cannot read configuration file {str(p)!r}: {exc.strerror}; check the path") from None
+        raise ConfigError(f"cannot read {what} {str(p)!r}: {exc.strerror}; {fix}") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"configuration file {str(p)!r} is not valid TOML: {exc}") from None
-    return config_from_dict(data)
+        raise ConfigError(f"{what} {str(p)!r} is not valid TOML: {exc}") from None
+
+
+def load_config(path: str | Path) -> Config:
+    """Read a TOML configuration file; missing sections and keys keep the paper's defaults."""
+    return config_from_dict(read_toml(path))
 
 
 def _toml_value(v: Any) -> str:

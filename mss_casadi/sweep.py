@@ -62,7 +62,6 @@ from __future__ import annotations
 import itertools
 import math
 import time
-import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Sequence
@@ -79,7 +78,7 @@ from .campaign import (
     run_tasks,
     sample_initial_states,
 )
-from .config import Config
+from .config import Config, read_toml
 from .errors import ConfigError
 from .fastsim import DEFAULT_BATCH
 from .store import RunStore
@@ -262,15 +261,7 @@ def grid_from_dict(data: dict, defaults: SweepGrid | None = None) -> SweepGrid:
 
 def load_grid(path: str | Path, defaults: SweepGrid | None = None) -> SweepGrid:
     """Read a sweep grid from a TOML file (layout: module docstring)."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"cannot read sweep grid file {str(p)!r}: {exc.strerror}; check the --grid path") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"sweep grid file {str(p)!r} is not valid TOML: {exc}") from None
+    data = read_toml(path, "sweep grid file", "check the --grid path")
     return grid_from_dict(data, defaults)
 
 

@@ -20,14 +20,42 @@ from ..guidance import LAWS
 from ..stats import PAPER_T_STAT, TABLE_NUMBERS, campaign_statistics, paired_fuel_ttest, table_csv, table_latex, table_markdown
 from .common import figures_dir, print_json
 
-__all__ = ["add_parser", "run", "write_tables", "default_store"]
+__all__ = [
+    "add_parser",
+    "run",
+    "write_tables",
+    "default_store",
+    "split_values",
+    "add_executor_options",
+    "add_output_options",
+    "check_workers_option",
+]
 
 
-def _names(values: list[str] | None) -> list[str] | None:
+def split_values(values: list[str] | None) -> list[str] | None:
+    """The items of a comma- and/or space-separated ``nargs="+"`` option (None when it was not given)."""
     if values is None:
         return None
-    out = [x.strip() for v in values for x in v.split(",") if x.strip()]
-    return out
+    return [x.strip() for v in values for x in v.split(",") if x.strip()]
+
+
+def add_executor_options(p) -> None:
+    """--workers and --scheduler of the campaign executor (shared with the sweep command)."""
+    p.add_argument("--workers", type=int, help="processes (default: all cores; 0: run in this process)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786")
+
+
+def add_output_options(p, *, json_help: str) -> None:
+    """--out, --no-figures, --no-progress and --json (shared with the sweep command)."""
+    p.add_argument("--out", metavar="DIR", help="folder for tables and figures (default figures/)")
+    p.add_argument("--no-figures", action="store_true", help="write the tables but not the figures")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help=json_help)
+
+
+def check_workers_option(args) -> None:
+    if args.workers is not None and args.workers < 0:
+        raise ConfigError(f"--workers {args.workers} must be >= 0 (0 runs in this process); e.g. --workers 2")
 
 
 def add_parser(sub) -> None:
@@ -49,16 +77,12 @@ def add_parser(sub) -> None:
         default=DEFAULT_STEPS_PER_PERIOD,
         help=f"RK4 steps per 0.1 s output period of the fast integrator (default {DEFAULT_STEPS_PER_PERIOD})",
     )
-    p.add_argument("--workers", type=int, help="processes (default: all cores; 0: run in this process)")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786")
+    add_executor_options(p)
     p.add_argument("--chunk", type=int, help="runs per task (default 32 with the fast integrator, 4 with cvodes)")
     p.add_argument("--store", metavar="FILE", help="SQLite store (default results/montecarlo-<campaign id>.sqlite)")
     p.add_argument("--config", metavar="FILE", help="TOML configuration file (sections as in mss_casadi.config)")
     p.add_argument("--no-thrust-error", action="store_true", help="turn the +-5 %% per-axis thrust error off")
-    p.add_argument("--out", metavar="DIR", help="folder for tables and figures (default figures/)")
-    p.add_argument("--no-figures", action="store_true", help="write the tables but not the figures")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--json", action="store_true", help="print the statistics as one JSON object")
+    add_output_options(p, json_help="print the statistics as one JSON object")
     p.set_defaults(func=run)
 
 
@@ -71,7 +95,7 @@ def campaign_from_args(args) -> CampaignConfig:
     if args.no_thrust_error:
         base = base.with_(scenario={"thrust_error": False})
     kw = {}
-    laws, cases = _names(args.laws), _names(args.cases)
+    laws, cases = split_values(args.laws), split_values(args.cases)
     if laws is not None:
         kw["laws"] = tuple(laws)
     if cases is not None:
@@ -117,8 +141,7 @@ def write_tables(stats: dict, out: Path, labels: dict | None = None, tests: dict
 
 def run(args) -> int:
     ccfg = campaign_from_args(args)
-    if args.workers is not None and args.workers < 0:
-        raise ConfigError(f"--workers {args.workers} must be >= 0 (0 runs in this process); e.g. --workers 2")
+    check_workers_option(args)
     store = Path(args.store) if args.store else default_store(ccfg)
     out = figures_dir(args.out)
     res = run_campaign(

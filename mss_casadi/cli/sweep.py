@@ -24,6 +24,7 @@ from ..config import Config, load_config
 from ..errors import ConfigError
 from ..sweep import QUICK_GRID, SWEEP_LAWS, SweepGrid, front_rows, load_grid, run_sweep, sweep_statistics, table_csv, table_markdown
 from .common import figures_dir, print_json
+from .montecarlo import add_executor_options, add_output_options, check_workers_option, split_values
 
 __all__ = ["add_parser", "run", "grid_from_args", "DEFAULT_STORE", "write_outputs"]
 
@@ -55,19 +56,14 @@ def add_parser(sub) -> None:
     p.add_argument("--dispersion", choices=DISPERSIONS, help="reading of Table 1's SD row (default sd)")
     p.add_argument("--config", metavar="FILE", help="TOML base configuration (sections as in mss_casadi.config)")
     p.add_argument("--store", metavar="FILE", help=f"SQLite sweep file (default {DEFAULT_STORE})")
-    p.add_argument("--workers", type=int, help="processes (default: all cores; 0: run in this process)")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786")
-    p.add_argument("--out", metavar="DIR", help="folder for the figure and tables (default figures/)")
-    p.add_argument("--no-figures", action="store_true", help="write the tables but not the figure")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--json", action="store_true", help="print the per-point statistics as one JSON object")
+    add_executor_options(p)
+    add_output_options(p, json_help="print the per-point statistics as one JSON object")
     p.set_defaults(func=run)
 
 
 def _numbers(option: str, values: list[str]) -> tuple[float, ...]:
-    items = [x.strip() for v in values for x in v.split(",") if x.strip()]
     out = []
-    for x in items:
+    for x in split_values(values):
         try:
             out.append(float(x))
         except ValueError:
@@ -86,7 +82,7 @@ def grid_from_args(args) -> SweepGrid:
         if values is not None:
             kw[attr] = _numbers(opt, values)
     if args.laws is not None:
-        kw["laws"] = tuple(x.strip() for v in args.laws for x in v.split(",") if x.strip())
+        kw["laws"] = tuple(split_values(args.laws))
     for name in ("n", "seed", "dispersion"):
         if getattr(args, name) is not None:
             kw[name] = getattr(args, name)
@@ -121,8 +117,7 @@ def _line(r: dict) -> str:
 
 def run(args) -> int:
     grid = grid_from_args(args)
-    if args.workers is not None and args.workers < 0:
-        raise ConfigError(f"--workers {args.workers} must be >= 0 (0 runs in this process); e.g. --workers 2")
+    check_workers_option(args)
     base = load_config(args.config) if args.config else Config()
     store = Path(args.store) if args.store else DEFAULT_STORE
     out = figures_dir(args.out)
