@@ -202,6 +202,7 @@ def _payload(res: LCVXResult, terrain_active: bool, clearance: float) -> dict:
                                        "solve_time_s", "terrain_mode")}
     d["terrain_active"] = bool(terrain_active)
     d["node_clearance_m"] = clearance if math.isfinite(clearance) else None
+    d["path_clearance_m"] = full.get("min_path_clearance_m")  # exact variant: nodes and points between them
     if res.tf_search:
         d["tf_min_s"] = res.tf_search.get("tf_min_s")
     return d

@@ -101,6 +101,7 @@ __all__ = [
     "LENGTH_SCALE",
     "TIME_SCALE",
     "TERRAIN_MODES",
+    "PATH_SUBSTEPS",
     "LCVXResult",
     "LCVXProblem",
     "EnergyOptimalResult",
@@ -122,6 +123,8 @@ TERRAIN_MODES = ("none", "convex", "exact")
 
 _Z_FLOOR = math.log(1e-6)  # ln(m/m_ref) bound standing in for "no bound"
 _LATERAL_FREE = 1.0e5  # [m] lateral bound of the top terrain piece (never active)
+#: Points per interval at which :attr:`LCVXResult.min_path_clearance_m` checks the path.
+PATH_SUBSTEPS = 8
 
 
 # ------------------------------------------------------------------ helpers
@@ -230,6 +233,10 @@ class LCVXResult:
     """max violation of rho1 <= sigma m <= rho2 over every interval [N] (0 if none)."""
     min_terrain_clearance_m: float = math.nan
     """min over nodes of r_z minus the height of the step under the node (nan without terrain)."""
+    min_path_clearance_m: float = math.nan
+    """The same minimum over the flown path: nodes and ``PATH_SUBSTEPS`` points inside every interval,
+    re-integrated with CVODES (nan without terrain). The terrain is imposed at the nodes only, so a
+    coarse grid (long t_f) can step over a corner: then this is negative while the node clearance is not."""
     solver: str = ""
     solver_status: str = ""
     terrain_mode: str = "none"
@@ -377,7 +384,7 @@ class LCVXProblem:
         self.max_iterations = max_iterations
         self.m_ref = self.vehicle.m0
         self._build()
-        self._integrator: ca.Function | None = None
+        self._integrators: dict[int, ca.Function] = {}
 
     # ---------------------------------------------------------------- build
     def _build(self) -> None:
@@ -615,23 +622,28 @@ class LCVXProblem:
         t_start = sig * m[:-1]
         t_end = sig * m[1:]
         viol = max(0.0, float(np.max(t_start - self.rho2)), float(np.max(self.rho1 - t_end)) if self.rho1 > 0 else 0.0)
-        clearance = math.nan
+        clearance = path_clearance = math.nan
         if self.terrain is not None and self.terrain_mode != "none":
             from .barriers import terrain_height
 
             qn = np.max(np.abs(r[:, :2]), axis=1)
             clearance = float(np.min(r[:, 2] - terrain_height(qn, self.terrain)))
+            k = PATH_SUBSTEPS
+            sub = np.asarray(self._get_integrator(k)(x0, np.repeat(pars, k, axis=1) / [[1], [1], [1], [k]])).T
+            qs = np.max(np.abs(sub[:, :2]), axis=1)
+            path_clearance = min(clearance, float(np.min(sub[:, 2] - terrain_height(qs, self.terrain))))
         return dict(
             t=np.linspace(0.0, tf, n + 1), r=r, v=v, m=m, thrust=u * m[:-1, None], sigma=sig,
             residuals=dict(position_m=float(dr), velocity_mps=float(dv), mass_kg=float(dm)),
             dynamics_residual=float(max(dr, dv, dm)), lossless_gap=max(gap, 0.0),
             thrust_bound_violation=viol, max_thrust_n=float(np.max(t_start)),
-            min_terrain_clearance_m=clearance,
+            min_terrain_clearance_m=clearance, min_path_clearance_m=path_clearance,
         )
 
-    def _get_integrator(self) -> ca.Function:
-        """CVODES over one interval, state [r, v, m], parameters [u (held T/m), dt]: thrust = u m."""
-        if self._integrator is None:
+    def _get_integrator(self, substeps: int = 1) -> ca.Function:
+        """CVODES over N intervals of ``substeps`` steps each, state [r, v, m], parameters [u (held T/m), dt]
+        per step: thrust = u m."""
+        if substeps not in self._integrators:
             x = ca.MX.sym("x", 7)
             p = ca.MX.sym("p", 4)
             u, dt = p[0:3], p[3]
@@ -643,8 +655,8 @@ class LCVXProblem:
                                  {"abstol": 1e-10, "reltol": 1e-12, "max_num_steps": 100000})
             xf = step(x0=x, p=p)["xf"]
             one = ca.Function("one", [x, p], [xf])
-            self._integrator = one.mapaccum("lcvx_traj", self.n)
-        return self._integrator
+            self._integrators[substeps] = one.mapaccum("lcvx_traj", self.n * substeps)
+        return self._integrators[substeps]
 
     # ----------------------------------------------------------------- solve
     def solve(self, r0, v0, m0=None, tf=None, *, verify: bool = True, q_guess: np.ndarray | None = None,

@@ -12,6 +12,7 @@ from scipy.integrate import solve_ivp
 
 from mss_casadi.barriers import terrain_height
 from mss_casadi.config import NOMINAL_R0, NOMINAL_V0, Planet, Terrain, Vehicle
+from mss_casadi.dynamics import point_mass_rhs
 from mss_casadi.errors import ConfigError
 from mss_casadi.guidance import zem_zev_acceleration
 from mss_casadi.lcvx import (
@@ -167,6 +168,46 @@ def test_exact_terrain_active_case(nominal50):
     assert exact.fuel_used_kg > free.fuel_used_kg + 0.05
     conv = nominal50["convex"].solve(r0, v0, M0, tf)
     assert conv.status == "infeasible" and "convex terrain bound" in conv.reason
+
+
+# Monte Carlo state 263 of CampaignConfig(n=300, seed=0): 452 m above the 1000 m plateau, falling at
+# 109 m/s and moving outwards; every law of the campaign flies through the terrain from it.
+STATE_263 = ((1394.3918070049747, -699.1937795160474, 1452.0783116347302),
+             (24.870607315374684, -16.146980037037853, -109.40679300362076))
+
+
+def test_exact_terrain_infeasible_state_is_genuine():
+    r0, v0 = STATE_263
+    terrain = Terrain()
+    # Upper envelope of the altitude: the whole thrust upwards at the maximum burn (any other
+    # thrust program has less upward acceleration, T_max / m(t) with m(t) >= the max-burn mass).
+    veh, pl = Vehicle(), Planet()
+    x = ca.MX.sym("x", 3)  # r_z, v_z, m
+    rdot, vdot, mdot = point_mass_rhs(ca.vertcat(0, 0, x[0]), ca.vertcat(0, 0, x[1]), x[2],
+                                      ca.DM([0, 0, veh.t_max]), ca.DM(pl.gravity), veh.isp, pl.g_e)
+    rhs = ca.Function("rhs", [x], [ca.vertcat(rdot[2], vdot[2], mdot)])
+    sol = solve_ivp(lambda t, y: np.asarray(rhs(y)).ravel(), (0.0, 20.0), [r0[2], v0[2], M0],
+                    rtol=1e-10, atol=1e-10, dense_output=True)
+    ts = np.linspace(0.0, 20.0, 2001)
+    z_env = sol.sol(ts)[0]
+    assert z_env.min() < terrain.heights[-1] - 5.0  # the envelope dips ~11 m below the plateau
+    exact = LCVXProblem(veh, pl, n_nodes=100, terrain_mode="exact")
+    res = exact.solve(r0, v0, M0, 100.0)
+    assert res.status == "infeasible"
+    # On a coarse grid (t_f = 515.7 s: 5.2 s between nodes) the nodes step over the plateau's corner:
+    # the node clearance is >= 0, the path between the nodes goes through the terrain.
+    coarse = exact.solve(r0, v0, M0, 515.7)
+    assert coarse.status == "optimal", coarse.reason
+    assert coarse.min_terrain_clearance_m >= -1e-6
+    assert coarse.min_path_clearance_m < -10.0
+
+
+def test_path_clearance_on_a_fine_grid(nominal50):
+    res = nominal50["exact"].solve(NOMINAL_R0, NOMINAL_V0, M0, 100.0)
+    assert res.status == "optimal", res.reason
+    assert res.min_path_clearance_m <= res.min_terrain_clearance_m
+    assert res.min_path_clearance_m > -1.0  # [m] 2 s between nodes: the path stays clear
+    assert math.isnan(nominal50["none"].solve(NOMINAL_R0, NOMINAL_V0, M0, 100.0).min_path_clearance_m)
 
 
 def test_convex_terrain_lines_conservative():
