@@ -20,8 +20,9 @@ per-axis thrust error (applied after the T_max clip, so the delivered thrust
 may exceed T_max by up to 5 %) and, in the "perturbed" case, the atmospheric
 perturbation. The reference is the **open-loop optimum of the nominal model**
 (point mass, exact thrust, no lag, no perturbation, thrust in [0, T_max]),
-discretised with N zero-order-hold intervals and with the terrain imposed at
-the nodes. The gap is therefore the price of feedback guidance under the
+discretised with N zero-order-hold intervals and with the terrain imposed on
+the whole path (every interval's arc inside a convex piece of the terrain's
+complement, :mod:`mss_casadi.lcvx`). The gap is therefore the price of feedback guidance under the
 campaign's errors, not only of the law's shape.
 
 A law can legitimately use less fuel than ``fuel_fixed`` when it touches down
@@ -40,10 +41,13 @@ these cases can be told apart; the table counts them.
 Terrain
 -------
 ``terrain="exact"`` (default) gives the terrain-avoiding optimum cheaply: the
-terrain-free problem is solved first; when its nodes clear the stepped
-terrain it is also the optimum with the terrain (a relaxation whose optimum
-is feasible for the restricted problem solves it), otherwise the exact
-variant (ordered convex pieces with searched entry nodes) is solved. Each
+terrain-free problem is solved first; when its path clears the stepped
+terrain by the exact variant's own criterion (every interval's Bezier control
+points inside one piece of a descending piece sequence,
+:meth:`~mss_casadi.lcvx.LCVXProblem.interval_switches`) it is feasible for the
+exact variant and so also its optimum (a relaxation whose optimum is feasible
+for the restricted problem solves it), otherwise the exact variant (ordered
+convex pieces with searched entry intervals) is solved. Each
 reference records whether the terrain was active. ``terrain="none"`` keeps the
 terrain-free optimum, a lower bound for every terrain variant.
 
@@ -110,14 +114,14 @@ REFERENCE_KINDS = ("fixed", "free")
 NOMINAL_INDEX = -1
 #: Laws drawn over the nominal optimal trajectory.
 TRAJECTORY_LAWS = ("mss-otalg", "aug-osg", "otalg")
-#: A reference cleared the terrain when its lowest node is at least this far above it [m].
-_CLEARANCE_TOL = -1e-3
+#: Tolerance of the control-point test of the terrain-free optimum against the terrain pieces [m].
+_CLEARANCE_TOL = 1e-3
 #: Width of the final t_f interval of the exact-terrain free-t_f search [s] (fuel is flat at the optimum).
 _EXACT_TF_TOL = 0.25
 #: Touchdown this long before t_f counts as "early" in the table [s].
 EARLY_TOUCHDOWN_S = 1.0
 #: Version of the reference computation (part of every cache key).
-_REFERENCE_RULE = "lcvx-gap-v2"
+_REFERENCE_RULE = "lcvx-gap-v3"  # v3: terrain on the whole path (interval control points)
 
 
 @dataclass(frozen=True)
@@ -218,7 +222,8 @@ def _solve(gcfg: GapConfig, kind: str, r0, v0, m0, *, verify: bool) -> tuple[LCV
 
     res = once("none")
     clearance = _node_clearance(res, gcfg) if res.ok else math.nan
-    if gcfg.terrain == "exact" and res.ok and clearance < _CLEARANCE_TOL:
+    if gcfg.terrain == "exact" and res.ok and reference_problem(gcfg, "exact").interval_switches(
+            res.r, res.v, res.tf_s, tol=_CLEARANCE_TOL) is None:
         if kind == "free":
             # The terrain-free minimum t_f is a lower bound of the terrain one: search the exact
             # variant on the terrain-free bracket (skipping its costly feasibility bisection),

@@ -59,10 +59,19 @@ Terrain variants (``terrain_mode``)
 ``"exact"``
     the union of the convex pieces "above h_n", "||(x,y)||_inf <= w_n and
     z >= h_{n-1}", ..., "||(x,y)||_inf <= w_1 and z >= 0" visited in this
-    order by a descending path; the node at which the path enters each piece
-    is chosen by coordinate search (each candidate one convex solve).
+    order by a descending path; the interval at which the path enters each
+    piece is chosen by coordinate search (each candidate one convex solve).
+    Every *interval* is assigned a piece, and its whole arc is kept in it:
+    with ``u`` held and constant gravity the position over an interval is a
+    quadratic in time, the Bezier curve with control points ``r_k``,
+    ``r_k + v_k dt/2``, ``r_{k+1}`` (:func:`_control_points`), and by the
+    convex-hull property the arc lies in a convex piece when its three
+    control points do. A switch node ends an interval of one piece and
+    starts one of the next, so it lies in both. The path, not only the
+    nodes, clears the terrain (:attr:`LCVXResult.min_path_clearance_m` >= 0
+    up to the solver's tolerance).
 
-Terrain constraints are imposed at the nodes.
+The convex variant, the glide slope and the altitude floor are imposed at the nodes.
 
 Free final time
 ---------------
@@ -190,6 +199,18 @@ def convex_terrain_lines(terrain: Terrain) -> list[tuple[float, float]]:
     return lines
 
 
+def _control_points(r, v, half_dt):
+    """Quadratic Bezier control points ``(P0, P1, P2)`` of the position over every interval.
+
+    With ``u`` held and constant gravity, ``r(t_k + s dt) = r_k + s dt v_k + s^2 dt^2/2 (u_k + g)``,
+    ``s in [0, 1]``, is the Bezier curve ``(1-s)^2 P0 + 2 s (1-s) P1 + s^2 P2`` with ``P0 = r_k``,
+    ``P1 = r_k + v_k dt/2`` (the derivative at s = 0 is ``2 (P1 - P0) = dt v_k``) and
+    ``P2 = r_{k+1}`` (the zero-order-hold update): the arc lies in the convex hull of the three.
+    ``r`` (N + 1, 3), ``v`` (N + 1, 3): cvxpy expressions or arrays in consistent units.
+    """
+    return r[:-1], r[:-1] + half_dt * v[:-1], r[1:]
+
+
 # ------------------------------------------------------------------ results
 @dataclass
 class LCVXResult:
@@ -235,13 +256,14 @@ class LCVXResult:
     """min over nodes of r_z minus the height of the step under the node (nan without terrain)."""
     min_path_clearance_m: float = math.nan
     """The same minimum over the flown path: nodes and ``PATH_SUBSTEPS`` points inside every interval,
-    re-integrated with CVODES (nan without terrain). The terrain is imposed at the nodes only, so a
-    coarse grid (long t_f) can step over a corner: then this is negative while the node clearance is not."""
+    re-integrated with CVODES (nan without terrain). ``"exact"`` keeps every interval's arc in its piece,
+    so this is >= 0 up to the solver's tolerance; ``"convex"`` is imposed at the nodes only, so a coarse
+    grid could step over its bound between nodes."""
     solver: str = ""
     solver_status: str = ""
     terrain_mode: str = "none"
     switch_nodes: tuple[int, ...] | None = None
-    """Exact terrain: node at which the path enters each lower piece (top piece first entered at 0)."""
+    """Exact terrain: node (first interval) at which the path enters each lower piece (start piece at 0)."""
     fuel_history: list = field(default_factory=list)
     solve_time_s: float = math.nan
     tf_search: dict | None = None
@@ -445,10 +467,12 @@ class LCVXProblem:
                 for col in (0, 1):
                     cons += [sl * r[:, col] + bs <= r[:, 2], -sl * r[:, col] + bs <= r[:, 2]]
         elif self.terrain_mode == "exact":
-            self.p_wlat = cp.Parameter(n + 1, nonneg=True, name="lateral_bound")
-            self.p_floor = cp.Parameter(n + 1, name="floor")
-            cons += [cp.abs(r[:, 0]) <= self.p_wlat, cp.abs(r[:, 1]) <= self.p_wlat]
-            cons += [r[:, 2] >= self.p_floor]
+            # each interval's Bezier control points in that interval's piece (module docstring)
+            self.p_wlat = cp.Parameter(n, nonneg=True, name="lateral_bound")
+            self.p_floor = cp.Parameter(n, name="floor")
+            self.p_hdt = cp.Parameter(nonneg=True, name="half_dt")
+            for pt in _control_points(r, v, self.p_hdt):
+                cons += [cp.abs(pt[:, 0]) <= self.p_wlat, cp.abs(pt[:, 1]) <= self.p_wlat, pt[:, 2] >= self.p_floor]
         self.problem = cp.Problem(cp.Maximize(q[n]), cons)
 
     # ------------------------------------------------------------ internals
@@ -462,12 +486,46 @@ class LCVXProblem:
             pieces.append((w[j], h[j - 1] if j > 0 else 0.0))
         return pieces
 
+    def _interval_inside(self, r, v, tf, *, floors: bool = True, tol: float = 1e-3) -> np.ndarray:
+        """(N, pieces) bool: the three control points of interval k lie in piece i (``r`` [m], ``v`` [m/s]).
+
+        ``floors=False`` checks the lateral bounds only; ``tol`` [m] absorbs the solver's tolerance.
+        """
+        pts = np.stack(_control_points(np.asarray(r), np.asarray(v), 0.5 * tf / self.n))  # (3, N, 3)
+        qn = np.max(np.abs(pts[..., :2]), axis=(0, 2))
+        zmin = np.min(pts[..., 2], axis=0)
+        return np.array([(qn <= lat + tol) & ((zmin >= flo - tol) | (not floors)) for lat, flo in self._pieces()]).T
+
+    def interval_switches(self, r, v, tf, *, tol: float = 1e-3) -> tuple[int, ...] | None:
+        """Entry intervals of a descending piece assignment holding every interval's control points, or None.
+
+        ``r`` (N + 1, 3) [m], ``v`` (N + 1, 3) [m/s] on this problem's grid of final time ``tf`` [s]
+        (e.g. a terrain-free result). Not None means the trajectory is feasible for
+        ``terrain_mode="exact"``: its whole path (not only its nodes) clears the terrain. Greedy: each
+        interval goes to the highest piece at or below the previous interval's piece that holds it,
+        which leaves the most pieces open for the following intervals.
+        """
+        inside = self._interval_inside(r, v, tf, tol=tol)
+        start = self._start_piece(np.asarray(r)[0])
+        if start is None:
+            return None
+        piece = np.empty(self.n, dtype=int)
+        lo = start
+        for k in range(self.n):
+            ok = np.nonzero(inside[k, lo:])[0]
+            if ok.size == 0:
+                return None
+            lo = piece[k] = lo + ok[0]
+        npieces = len(self._pieces())
+        return tuple(int(np.searchsorted(piece, p)) for p in range(start + 1, npieces))
+
     def _set_pieces(self, switch: tuple[int, ...], start_piece: int) -> None:
         pieces = self._pieces()
-        lat = np.empty(self.n + 1)
-        flo = np.empty(self.n + 1)
-        bounds = [0] + list(switch) + [self.n + 1]
-        # nodes bounds[i]..bounds[i+1]-1 are in piece start_piece + i
+        lat = np.empty(self.n)
+        flo = np.empty(self.n)
+        bounds = [0] + list(switch) + [self.n]
+        # intervals bounds[i]..bounds[i+1]-1 are in piece start_piece + i; the switch node bounds[i]
+        # ends an interval of the piece above and starts one of its own, so it lies in both
         for i in range(len(bounds) - 1):
             lat[bounds[i] : bounds[i + 1]], flo[bounds[i] : bounds[i + 1]] = pieces[start_piece + i]
         self.p_wlat.value = lat / LENGTH_SCALE
@@ -503,6 +561,8 @@ class LCVXProblem:
         self.p_dt.value = dt
         self.p_h2.value = 0.5 * dt * dt
         self.p_adt.value = self.alpha * _ACC * TIME_SCALE * dt
+        if self.terrain_mode == "exact":
+            self.p_hdt.value = 0.5 * dt
         t, q_lo, q_hi = self._mass_profiles(m0, tf)
         self.p_qlo.value = q_lo
         self.p_qhi.value = q_hi
@@ -818,26 +878,18 @@ class LCVXProblem:
     def _twin_assignments(self, r0, v0, m0, tf, start, nfree):
         """Candidate entry nodes read off the convex-terrain and the terrain-free solutions.
 
-        From the convex solution: the lowest piece holding each node (a feasible
-        assignment when that solution descends, so the search starts no worse
-        than the convex variant). From the terrain-free solution: the piece
-        matching each node's lateral distance. Both made monotone (descending).
+        From the convex solution: the lowest piece holding each interval's control
+        points. From the terrain-free solution: the piece matching the control
+        points' lateral distance. Both made monotone (descending).
         """
-        pieces = self._pieces()
         out = []
         for mode in ("convex", "none"):
             twin = _twin(self, mode)
             res = twin.solve(r0, v0, m0, tf, verify=False)
             if not res.ok:
                 continue
-            qn = np.max(np.abs(res.r[:, :2]), axis=1)
-            z = res.r[:, 2]
-            lowest = np.full(self.n + 1, start)
-            for k in range(self.n + 1):
-                inside = [i for i, (lat, flo) in enumerate(pieces)
-                          if qn[k] <= lat + 1e-6 and (mode == "none" or z[k] >= flo - 1e-6)]
-                if inside:
-                    lowest[k] = max(inside)
+            inside = self._interval_inside(res.r, res.v, tf, floors=mode != "none", tol=1e-6)
+            lowest = np.array([max(np.nonzero(row)[0], default=start) for row in inside])
             lowest = np.maximum.accumulate(np.maximum(lowest, start))
             sw = []
             for p in range(start + 1, start + 1 + nfree):

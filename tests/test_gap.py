@@ -112,6 +112,8 @@ def test_study_rows_match_store_and_references(small_study):
         for kind in ("fixed", "free"):
             assert ref[kind]["status"] == "optimal" and ref[kind]["lossless_gap"] < 1e-6
             assert ref[kind]["converged"] and ref[kind]["node_clearance_m"] >= -1e-3
+            if ref[kind]["terrain_active"]:
+                assert ref[kind]["path_clearance_m"] >= -1e-5
     # the nominal row uses the CVODES run of the nominal study
     nom = next(r for r in study.rows if r["idx"] == NOMINAL_INDEX and r["law"] == "mss-otalg")
     assert nom["fuel_used_kg"] == pytest.approx(simulate("mss-otalg", Config()).summary.fuel_used_kg, abs=1e-9)
@@ -144,13 +146,16 @@ def test_tables_and_figures(small_study, tmp_path):
 
 
 def test_terrain_active_reference_uses_exact_variant():
-    # just above the top step, falling: the terrain-free optimum cuts the step corner
-    gcfg = GapConfig(campaign=CampaignConfig(n=1, base=Config().with_(scenario={"t_f": 60.0})), n_nodes=50)
-    r0, v0 = (1100.0, 0.0, 1020.0), (-60.0, 0.0, -24.0)
+    # Monte Carlo state 17 of CampaignConfig(n=300, seed=0) at its optimal t_f: the terrain-free
+    # optimum cuts a step corner (tests/test_lcvx.py, CORNER_CUTS)
+    gcfg = GapConfig(campaign=CampaignConfig(n=1, base=Config().with_(scenario={"t_f": 33.91})), n_nodes=50)
+    r0 = (3672.906094135863, -1378.166732348369, 2643.2188090991376)
+    v0 = (-137.03651671414636, 63.26668762254574, -79.49448352699545)
     ref = state_references(gcfg, r0, v0, kinds=("fixed",))["fixed"]
     free_bound = state_references(gcfg.with_(terrain="none"), r0, v0, kinds=("fixed",))["fixed"]
     assert ref["status"] == "optimal" and ref["terrain_active"] and ref["terrain_mode"] == "exact"
     assert ref["node_clearance_m"] >= -1e-6
+    assert ref["path_clearance_m"] >= -1e-5  # [m] CVODES re-integration of the path (tests/test_lcvx.py)
     assert not free_bound["terrain_active"] and free_bound["node_clearance_m"] < -0.1
     assert ref["fuel_used_kg"] > free_bound["fuel_used_kg"]
 

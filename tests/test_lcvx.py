@@ -157,16 +157,20 @@ def test_terrain_variants_ordering(nominal50):
 
 
 def test_exact_terrain_active_case(nominal50):
-    # just above the top step, falling: the terrain-free optimum cuts the step corner
-    r0, v0, tf = (1100.0, 0.0, 1020.0), (-60.0, 0.0, -24.0), 60.0
+    # Monte Carlo state 17 (CORNER_CUTS below) at its optimal t_f: the terrain-free optimum cuts a corner
+    r0, v0, tf = CORNER_CUTS[2]
     free = nominal50["none"].solve(r0, v0, M0, tf)
     exact = nominal50["exact"].solve(r0, v0, M0, tf)
-    qn = np.max(np.abs(free.r[:, :2]), axis=1)
-    assert np.min(free.r[:, 2] - terrain_height(qn, Terrain())) < -0.1
+    assert free.ok and nominal50["exact"].interval_switches(free.r, free.v, tf) is None
     assert exact.status == "optimal", exact.reason
-    assert exact.min_terrain_clearance_m >= -1e-6
+    assert exact.min_terrain_clearance_m >= -1e-6 and exact.min_path_clearance_m >= -PATH_TOL
     assert exact.fuel_used_kg > free.fuel_used_kg + 0.05
-    conv = nominal50["convex"].solve(r0, v0, M0, tf)
+    # 20 m above the plateau 100 m outside its edge, falling at 24 m/s: even the full thrust upwards
+    # (net 12.6 m/s^2) lets it sink below 1000 m after 1.23 s, 74 m short of the edge at 60 m/s; the
+    # node-wise constraints used to step over the corner, the interval-wise ones see the infeasibility
+    r0, v0 = (1100.0, 0.0, 1020.0), (-60.0, 0.0, -24.0)
+    assert nominal50["exact"].solve(r0, v0, M0, 60.0).status == "infeasible"
+    conv = nominal50["convex"].solve(r0, v0, M0, 60.0)
     assert conv.status == "infeasible" and "convex terrain bound" in conv.reason
 
 
@@ -194,19 +198,73 @@ def test_exact_terrain_infeasible_state_is_genuine():
     exact = LCVXProblem(veh, pl, n_nodes=100, terrain_mode="exact")
     res = exact.solve(r0, v0, M0, 100.0)
     assert res.status == "infeasible"
-    # On a coarse grid (t_f = 515.7 s: 5.2 s between nodes) the nodes step over the plateau's corner:
-    # the node clearance is >= 0, the path between the nodes goes through the terrain.
-    coarse = exact.solve(r0, v0, M0, 515.7)
-    assert coarse.status == "optimal", coarse.reason
-    assert coarse.min_terrain_clearance_m >= -1e-6
-    assert coarse.min_path_clearance_m < -10.0
+    # On a coarse grid (t_f = 515.7 s: 5.2 s between nodes) node-wise terrain constraints let the nodes
+    # step over the plateau's corner (an 'optimum' whose path went 20.5 m into the terrain); with every
+    # interval's arc kept in its piece the coarse grid is infeasible too, as the envelope says.
+    assert exact.solve(r0, v0, M0, 515.7).status == "infeasible"
+
+
+# Monte Carlo states 233, 142, 17 of CampaignConfig(n=300, seed=0) and their free-t_f optimal times: with
+# node-wise terrain constraints their references crossed a step corner between nodes (by 52.6, 46.3 and
+# 35.2 m, found by min_path_clearance_m).
+CORNER_CUTS = [
+    ((-5863.518587940109, -1433.2100777800094, 2513.2310380426375),
+     (-31.91656745538966, 9.04754949011224, -113.13000118063046), 65.08),
+    ((5393.49284220954, -7.467666845187519, 2182.4397435166566),
+     (-43.675970346972036, -8.59544368224937, -56.577622889500205), 55.95),
+    ((3672.906094135863, -1378.166732348369, 2643.2188090991376),
+     (-137.03651671414636, 63.26668762254574, -79.49448352699545), 33.91),
+]
+#: [m] The control points of the solved intervals lie in their pieces to ~1e-12 m; the path
+#: re-integrated by CVODES at PATH_SUBSTEPS points per interval drifts from the exact arc by a few
+#: 1e-6 m (measured up to 3.9e-6 m on these states), so the path clearance is checked to 1e-5 m.
+PATH_TOL = 1e-5
+
+
+@pytest.fixture(scope="module")
+def exact100():
+    return LCVXProblem(Vehicle(), Planet(), n_nodes=100, terrain_mode="exact")
+
+
+@pytest.mark.parametrize("r0, v0, tf", CORNER_CUTS)
+def test_exact_terrain_clears_the_whole_path(exact100, r0, v0, tf):
+    res = exact100.solve(r0, v0, M0, tf)
+    assert res.status == "optimal", res.reason
+    assert res.min_terrain_clearance_m >= -1e-6
+    assert res.min_path_clearance_m >= -PATH_TOL
+    assert res.dynamics_residual < 1e-3
+    # every interval's control points in a descending piece sequence, to the solver's tolerance
+    assert exact100.interval_switches(res.r, res.v, tf, tol=1e-6) is not None
+    free = _twin_none(exact100).solve(r0, v0, M0, tf, verify=False)
+    assert free.ok and exact100.interval_switches(free.r, free.v, tf) is None  # the terrain is active
+    assert res.fuel_used_kg > free.fuel_used_kg
+
+
+def _twin_none(prob):
+    from mss_casadi.lcvx import _twin
+
+    return _twin(prob, "none")
+
+
+def test_interval_switches_sees_between_the_nodes():
+    # hand-made path over the default terrain (steps of 500 m at 600 m, 1000 m at 1000 m); dt = 1 s
+    prob = LCVXProblem(Vehicle(), Planet(), n_nodes=4, terrain_mode="exact")
+    r = np.array([(1100, 0, 1100), (950, 0, 1010), (700, 0, 600), (550, 0, 520), (0, 0, 0)], float)
+    v = np.array([(-100, 0, -100), (-200, 0, -200), (-100, 0, -100), (-400, 0, -400), (0, 0, 0)], float)
+    assert np.min(r[:, 2] - terrain_height(np.max(np.abs(r[:, :2]), axis=1), Terrain())) >= 0.0
+    # above the plateau, then inside |q| <= 1000 above 500 m from node 1, inside |q| <= 600 from node 3
+    assert prob.interval_switches(r, v, 4.0) == (1, 3)
+    # same nodes, but falling steeply at node 0: the first arc dips below 1000 m while still outside q = 1000
+    v[0] = (0, 0, -500)
+    assert prob.interval_switches(r, v, 4.0) is None
+    assert prob.problem.is_dpp()
 
 
 def test_path_clearance_on_a_fine_grid(nominal50):
     res = nominal50["exact"].solve(NOMINAL_R0, NOMINAL_V0, M0, 100.0)
     assert res.status == "optimal", res.reason
     assert res.min_path_clearance_m <= res.min_terrain_clearance_m
-    assert res.min_path_clearance_m > -1.0  # [m] 2 s between nodes: the path stays clear
+    assert res.min_path_clearance_m >= -PATH_TOL
     assert math.isnan(nominal50["none"].solve(NOMINAL_R0, NOMINAL_V0, M0, 100.0).min_path_clearance_m)
 
 
