@@ -117,11 +117,11 @@ TRAJECTORY_LAWS = ("mss-otalg", "aug-osg", "otalg")
 #: Tolerance of the control-point test of the terrain-free optimum against the terrain pieces [m].
 _CLEARANCE_TOL = 1e-3
 #: Width of the final t_f interval of the exact-terrain free-t_f search [s] (fuel is flat at the optimum).
-_EXACT_TF_TOL = 0.25
+_EXACT_TF_TOL = 1.0  # +-0.5 s moves the fuel by ~0.01 kg (curvature ~0.06 kg/s^2 at the optimum)
 #: Touchdown this long before t_f counts as "early" in the table [s].
 EARLY_TOUCHDOWN_S = 1.0
 #: Version of the reference computation (part of every cache key).
-_REFERENCE_RULE = "lcvx-gap-v3"  # v3: terrain on the whole path (interval control points)
+_REFERENCE_RULE = "lcvx-gap-v4"  # v3: terrain on the whole path (interval control points); v4: t_f tol 1 s
 
 
 @dataclass(frozen=True)
