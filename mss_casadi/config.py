@@ -13,7 +13,6 @@ ambiguous, the README section "Deviations from the paper" gives the choice.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass, field, fields, replace
@@ -477,7 +476,10 @@ class Config:
         return 0.3 * self.vehicle.t_max / m_min
 
     def with_(self, **sections: Any) -> "Config":
-        """Copy with some sections replaced, or updated from dicts: ``cfg.with_(scenario={"seed": 3})``."""
+        """Copy with some sections replaced, or updated from dicts: ``cfg.with_(scenario={"seed": 3})``.
+
+        Updated sections are rebuilt through their ``__post_init__``, so new values are validated.
+        """
         new = {}
         for name, value in sections.items():
             if name not in _SECTIONS:
@@ -545,6 +547,3 @@ def config_to_toml(cfg: Config) -> str:
         lines.append("")
     return "\n".join(lines)
 
-
-# dataclasses.replace on sections re-runs __post_init__, so replaced values are validated too.
-_ = dataclasses
