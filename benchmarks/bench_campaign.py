@@ -251,6 +251,34 @@ def accuracy(n: int, seed: int, laws, workers: int, base: Config | None = None) 
 
 
 # ------------------------------------------------------------------- main
+def bench_campaign_fast_vs_baseline(quick: bool = False) -> dict:
+    """Per-run time of the numpy + solve_ivp baseline against the batched campaign integrator, timed in one run.
+
+    The baseline flies ``2`` states per law (``1`` with ``quick``); the campaign integrator flies ``32`` states per
+    law (``8`` with ``quick``) in batches after one warm-up call (the compiled library is built or loaded first, so
+    its compilation is not timed). ``target_ratio`` is 50: the batched integrator was 94x the baseline when the
+    performance issue was filed, and the target is that it stays far above the baseline.
+    """
+    laws = list(LAWS)
+    n_base, n_fast = (1, 8) if quick else (2, 32)
+    cc = CampaignConfig(n=max(n_base, n_fast), seed=0, laws=tuple(laws))
+    states, _ = sample_initial_states(cc)
+    cfgs = [run_config(cc, st, "perturbed" if i % 2 else "zero") for i, st in enumerate(states)]
+    for law in laws:
+        fastsim.simulate_many(law, cfgs[:1])  # build / load the compiled library
+    t0 = time.perf_counter()
+    for law in laws:
+        for cfg in cfgs[:n_base]:
+            NumpyClosedLoop(law, cfg).run()
+    base = (time.perf_counter() - t0) / (len(laws) * n_base)
+    t0 = time.perf_counter()
+    for law in laws:
+        fastsim.simulate_many(law, cfgs[:n_fast], batch=fastsim.DEFAULT_BATCH)
+    new = (time.perf_counter() - t0) / (len(laws) * n_fast)
+    return {"name": "campaign_fast_vs_baseline", "baseline_s": base, "new_s": new, "ratio": base / new,
+            "target_ratio": 50.0}  # fmt: skip
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--states", type=int, default=2, help="initial states for the baseline comparison (default 2)")
