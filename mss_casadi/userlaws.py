@@ -122,6 +122,9 @@ def _import(target: str, path: Path | None, sha: str, spec: str):
         modname = f"_mss_casadi_user_{re.sub(r'[^0-9a-zA-Z_]', '_', path.stem)}_{sha[:16]}"
         if modname in sys.modules:
             return sys.modules[modname]
+        folder = str(path.parent)
+        if folder not in sys.path:  # as for a script: the file's own folder is importable (its helper modules)
+            sys.path.append(folder)
         mspec = importlib.util.spec_from_file_location(modname, path)
         module = importlib.util.module_from_spec(mspec)
         sys.modules[modname] = module  # dataclasses and pickling look a module up by name

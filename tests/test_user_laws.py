@@ -164,6 +164,17 @@ def test_name_and_label_attributes(tmp_path):
     assert get_law("zz-2").label == "ZZ two"
 
 
+def test_a_law_file_imports_a_helper_module_beside_it(tmp_path, monkeypatch):
+    # as for a script, the file's folder is importable: a law split over two files loads (it did not: the folder
+    # was not on sys.path, and the import raised ModuleNotFoundError)
+    monkeypatch.setattr("sys.path", list(__import__("sys").path))
+    (tmp_path / "zz_helper_mod.py").write_text("LABEL = 'ZZ from helper'\n")
+    (tmp_path / "f.py").write_text("import zz_helper_mod\n" + EXAMPLE.read_text()
+                                   + "\n\nzem_zev.name = 'zz-3'\nzem_zev.label = zz_helper_mod.LABEL\n")  # fmt: skip
+    assert userlaws.load_law(f"{tmp_path / 'f.py'}:zem_zev") == "zz-3"
+    assert get_law("zz-3").label == "ZZ from helper"
+
+
 # ------------------------------------------------------------ bad laws
 @pytest.mark.parametrize("case", sorted(BAD_LAWS))
 def test_bad_law_is_one_line_exit_2_naming_the_law(tmp_path, capsys, case):
