@@ -30,6 +30,7 @@ import numpy as np
 
 from .config import Config, Vehicle
 from .guidance import get_law, guidance_expressions
+from .runparams import RuntimeModel, runtime_size, runtime_values, symbolic_view
 
 __all__ = [
     "STATE",
@@ -45,6 +46,7 @@ __all__ = [
     "limited_thrust",
     "closed_loop_expressions",
     "closed_loop_functions",
+    "runtime_arguments",
     "initial_state",
 ]
 
@@ -160,9 +162,9 @@ def param_size(law: str, cfg: Config) -> int:
     Returns
     -------
     int
-        Length of ``p``.
+        Length of ``p`` (plus ``theta``, the run-time t_f and gains, for a :class:`~mss_casadi.runparams.RuntimeModel`).
     """
-    return HELD_PARAM_SIZE if sampled(law, cfg) else PARAM_SIZE
+    return (HELD_PARAM_SIZE if sampled(law, cfg) else PARAM_SIZE) + runtime_size(cfg)
 
 
 def point_mass_rhs(r, v, m, thrust, g, isp, g_e, a_p=0.0):
@@ -284,7 +286,8 @@ def closed_loop_expressions(law: str, cfg: Config, t, x, p) -> dict:
     x : casadi.SX
         State, laid out by :data:`STATE`.
     p : casadi.SX
-        Parameters ``[e (3), amp]``, or ``[e (3), amp, a_hold (3)]`` when sampled (:func:`param_size`).
+        Parameters ``[e (3), amp]``, or ``[e (3), amp, a_hold (3)]`` when sampled (:func:`param_size`), followed by
+        ``theta`` (the run-time t_f and gains) when ``cfg`` is a :class:`~mss_casadi.runparams.RuntimeModel`.
 
     Returns
     -------
@@ -294,7 +297,7 @@ def closed_loop_expressions(law: str, cfg: Config, t, x, p) -> dict:
     """
     r, v, m, a = STATE.split(x)
     err, amp = p[0:3], p[3]
-    out = guidance_expressions(law, cfg, t, r, v, m)
+    out = guidance_expressions(law, symbolic_view(cfg, p), t, r, v, m)  # theta = p[-10:] for a RuntimeModel
     if sampled(law, cfg):  # zero-order hold: the command of the last guidance update (mss_casadi.sampled)
         out["a_cmd"] = p[HOLD]
     veh, sc = cfg.vehicle, cfg.scenario
@@ -340,6 +343,26 @@ def closed_loop_functions(law: str, cfg: Config) -> tuple[ca.Function, ca.Functi
     return f, diag
 
 
+def runtime_arguments(law: str, cfg: Config, model) -> list:
+    """``[theta]`` of a run of ``law`` under ``cfg`` if ``model`` is a :class:`~mss_casadi.runparams.RuntimeModel`, else [].
+
+    The extra argument of the functions built from ``model`` (:func:`mss_casadi.runparams.runtime_values` of the
+    run's configuration; a_pmax NaN instead of an error where it cannot be computed and the law is not MSS-OTALG's).
+
+    Parameters
+    ----------
+    law : str
+        Registered law name.
+    cfg : Config
+        The run's configuration.
+    model : Config or RuntimeModel or None
+        The configuration the functions are built from.
+    """
+    if not isinstance(model, RuntimeModel):
+        return []
+    return [runtime_values(cfg, get_law(law).gains == "mss")]
+
+
 def initial_state(law: str, cfg: Config, model: Config | None = None):
     """x(0) as a DM: the scenario's r0, v0, the vehicle's m0, and the lag state at the t = 0 command.
 
@@ -353,8 +376,9 @@ def initial_state(law: str, cfg: Config, model: Config | None = None):
         Registered law name (:func:`mss_casadi.guidance.get_law`).
     cfg : Config
         The run's configuration.
-    model : Config or None, optional
-        Configuration of the guidance function evaluated at t = 0 (default None: ``cfg``).
+    model : Config or RuntimeModel or None, optional
+        Configuration of the guidance function evaluated at t = 0 (default None: ``cfg``; a
+        :class:`~mss_casadi.runparams.RuntimeModel`: with ``cfg``'s t_f and gains as its ``theta``).
 
     Returns
     -------
@@ -365,5 +389,5 @@ def initial_state(law: str, cfg: Config, model: Config | None = None):
 
     r0 = ca.DM(cfg.scenario.r0)
     v0 = ca.DM(cfg.scenario.v0)
-    a0 = guidance_function(law, model or cfg)(0.0, r0, v0, cfg.vehicle.m0)[0]
+    a0 = guidance_function(law, model or cfg)(0.0, r0, v0, cfg.vehicle.m0, *runtime_arguments(law, cfg, model))[0]
     return STATE.pack(r0, v0, cfg.vehicle.m0, a0)

@@ -34,28 +34,24 @@ case) and prints the worst and the 99th percentile differences of the terminal s
 from __future__ import annotations
 
 import functools
-import hashlib
 import os
-import shutil
-import subprocess
-import tempfile
 import threading
 import time
-import warnings
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Sequence
 
 import casadi as ca
 import numpy as np
 
 from .barriers import check_config
-from .config import Config
+from .compiled import compile_function, compiled_available
+from .config import AugOSGGains, Config, MSSGains
 from .conditions import Navigation
-from .dynamics import STATE, initial_state
+from .dynamics import STATE, initial_state, runtime_arguments, sampled
 from .errors import ConfigError
 from .events import locate_touchdown
-from .guidance import check_law
+from .guidance import check_law, get_law
+from .runparams import RuntimeModel
 from .sampled import Guide, HoldGrid, batch_commands, flight_guide, hold_grid
 from .stepper import NAV_SIZE, period_function, rk4_step_function, thrust_function, updating_period_function
 from .status import FAILED, LANDED, TIMEOUT
@@ -95,86 +91,49 @@ PERIODS_PER_CALL = 10
 
 
 # ------------------------------------------------------------------ model
-def model_config(cfg: Config) -> Config:
-    """``cfg`` with the per-run scenario fields and the navigation errors reset: the compiled model's configuration.
+#: Placeholder final time of the shared model: each run passes its own t_f at run time.
+MODEL_T_F = 100.0
+#: Environment variable: "1" compiles t_f and the gains into the model as before this version (one library per gain
+#: set and t_f; the baseline of ``benchmarks/bench_sweep.py``); unset or "0": they are run-time parameters.
+COMPILED_GAINS_ENV = "MSS_CASADI_COMPILED_GAINS"
+
+
+def _runtime(law: str | None) -> bool:
+    """True when ``law``'s t_f and gains are run-time parameters: a law given by terms (a user's function or
+    controller law may read any field of the configuration, so its model keeps them), unless
+    :data:`COMPILED_GAINS_ENV` is set."""
+    if os.environ.get(COMPILED_GAINS_ENV, "") not in ("", "0"):
+        return False
+    return law is None or get_law(law).terms is not None
+
+
+def model_config(cfg: Config, law: str | None = None) -> Config:
+    """``cfg`` with the per-run fields reset: the compiled model's configuration, the cache key of its functions.
 
     The scenario fields (r0, v0, seed, perturbation and thrust-error flags) and the navigation errors enter the
-    integrator only as numbers (initial state, thrust draws, perturbation amplitude, the held command), so every
-    run of a campaign shares one compiled model: this is the cache key of the compiled functions.
+    integrator only as numbers (initial state, thrust draws, perturbation amplitude, the held command), and so do
+    the final time t_f and the gains (``[mss]``, ``[aug_osg]``: the run-time parameters ``theta`` of
+    :mod:`mss_casadi.runparams`), so every run of a campaign or a gain sweep shares one compiled model.
 
     Parameters
     ----------
     cfg : Config
         A run's configuration.
+    law : str or None, optional
+        The law flown (None: a law given by terms, as the built-in laws). A user's function or controller law
+        keeps t_f and the gains in its model, and so does every law when :data:`COMPILED_GAINS_ENV` is set.
     """
     scenario = {"r0": MODEL_R0, "v0": MODEL_V0, "seed": 0, "perturbation": False, "thrust_error": True}
-    return cfg.with_(scenario=scenario, navigation=Navigation())
+    if not _runtime(law):
+        return cfg.with_(scenario=scenario, navigation=Navigation())
+    return cfg.with_(scenario={**scenario, "t_f": MODEL_T_F}, navigation=Navigation(), mss=MSSGains(),
+                     aug_osg=AugOSGGains())  # fmt: skip
 
 
-# ------------------------------------------------------------- compilation
-def _cache_dir() -> Path:
-    return Path(os.environ.get("MSS_CASADI_CACHE") or Path.home() / ".cache" / "mss-casadi")
-
-
-def _compiler() -> str | None:
-    if os.environ.get("MSS_CASADI_NO_COMPILE", "") not in ("", "0"):
-        return None
-    return shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
-
-
-def compiled_available() -> bool:
-    """True when a C compiler is found (and compilation is not turned off)."""
-    return _compiler() is not None
-
-
-_CFLAGS = ("-O2", "-fPIC", "-shared", "-fno-fast-math", "-ffp-contract=off")
-
-
-def compile_function(fun: ca.Function) -> tuple[ca.Function, bool]:
-    """``(function, compiled)``: ``fun`` as a compiled shared library, or ``fun`` itself as fallback.
-
-    The C source from CasADi's code generator is hashed (with the compiler flags and CasADi's version) to name
-    the library in the cache folder, so a library is compiled once per model and reused by every process.
-    Contraction into fused multiply-adds is off so that results do not depend on the CPU's instruction set.
-
-    Parameters
-    ----------
-    fun : casadi.Function
-        The function to compile.
-
-    Returns
-    -------
-    tuple of (casadi.Function, bool)
-    """
-    cc = _compiler()
-    if cc is None:
-        return fun, False
-    name = fun.name()
-    cg = ca.CodeGenerator(name + ".c", {"with_header": False})
-    cg.add(fun)
-    src = cg.dump()
-    key = hashlib.sha256((src + " ".join(_CFLAGS) + ca.__version__).encode()).hexdigest()[:20]
-    cache = _cache_dir()
-    lib = cache / f"{name}_{key}.so"
-    if not lib.exists():
-        try:
-            cache.mkdir(parents=True, exist_ok=True)
-            with tempfile.TemporaryDirectory(dir=cache) as tmp:
-                c_file = Path(tmp) / f"{name}.c"
-                c_file.write_text(src)
-                so_tmp = Path(tmp) / f"{name}.so"
-                subprocess.run([cc, *_CFLAGS, "-o", str(so_tmp), str(c_file), "-lm"], check=True, capture_output=True)
-                os.replace(so_tmp, lib)  # atomic: concurrent builders of the same key agree
-        except (OSError, subprocess.CalledProcessError) as exc:
-            detail = getattr(exc, "stderr", b"") or b""
-            warnings.warn(
-                f"compiling the campaign integrator failed ({exc}; {detail.decode(errors='replace')[:200]}); "
-                f"falling back to CasADi's virtual machine (slower, same model)",
-                RuntimeWarning,
-                stacklevel=2,
-            )
-            return fun, False
-    return ca.external(name, str(lib)), True
+def _model(law: str, cfg: Config) -> Config | RuntimeModel:
+    """The model the functions of a run of ``law`` under ``cfg`` are built from (:func:`model_config`)."""
+    mcfg = model_config(cfg, law)
+    return RuntimeModel(mcfg) if _runtime(law) else mcfg
 
 
 _BUILD_LOCK = threading.Lock()  # SX graph construction is not thread-safe (threaded Dask workers)
@@ -202,7 +161,7 @@ def integrator_compiled(law: str, cfg: Config, steps_per_period: int | None = No
         RK4 steps per output period; None: ``DEFAULT_STEPS_PER_PERIOD`` (20).
     """
     with _BUILD_LOCK:
-        return _model_functions(law, model_config(cfg), steps_per_period or DEFAULT_STEPS_PER_PERIOD)[1]
+        return _model_functions(law, _model(law, cfg), steps_per_period or DEFAULT_STEPS_PER_PERIOD)[1]
 
 
 @functools.lru_cache(maxsize=32)
@@ -228,7 +187,8 @@ def _accumulated(F: ca.Function, periods: int, batch: int) -> ca.Function:
 
     The loops run in CasADi's C++ core around the (compiled) period function,
     so each lane sees exactly the arithmetic of one-period-at-a-time calls.
-    Inputs: x0 (10 x B), t0 (1 x P B), p (4, 7 or 4 + 6 k x P B), L (1 x P B), lane-major.
+    Inputs: x0 (10 x B), t0 (1 x P B), p (4, 7 or 4 + 6 k, plus theta's 10 for a RuntimeModel, x P B),
+    L (1 x P B), lane-major.
     """
     x = ca.MX.sym("x", STATE.size)
     t0, p, L = ca.MX.sym("t0"), ca.MX.sym("p", F.size1_in(2)), ca.MX.sym("L")
@@ -250,14 +210,19 @@ class _Lane:
     draws: np.ndarray
     amp: float
     x0: np.ndarray
+    grid: HoldGrid
+    """The flight's hold grid (its own t_f: its own number of thrust-error intervals)."""
     guide: Guide | None = None
     """The flight's guidance computer when it is sampled (a guidance rate or a controller law)."""
     hold: np.ndarray = field(default_factory=lambda: np.zeros(0))
     """The command of its first guidance update (none for continuous guidance)."""
+    theta: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """Its run-time t_f and gains (:mod:`mss_casadi.runparams`; none when they are compiled in)."""
 
 
-def _lane(law: str, cfg: Config, mcfg: Config, n_int: int, k: int) -> _Lane:
+def _lane(law: str, cfg: Config, mcfg: Config | RuntimeModel, k: int) -> _Lane:
     sc = cfg.scenario
+    n_int = interval_layout(cfg)[1]  # the run's own t_f
     # the guidance function of the shared model, compiled once per campaign
     with _BUILD_LOCK:
         guide = flight_guide(law, cfg, n_int, k, model=mcfg)
@@ -265,13 +230,16 @@ def _lane(law: str, cfg: Config, mcfg: Config, n_int: int, k: int) -> _Lane:
             x0, hold = np.asarray(initial_state(law, cfg, model=mcfg), dtype=float).ravel(), np.zeros(0)
         else:
             x0, hold = guide.initial_state(cfg)
+    theta = runtime_arguments(law, cfg, mcfg)
     return _Lane(
         cfg=cfg,
         draws=thrust_error_draws(cfg, n_int),
         amp=sc.perturbation_amplitude if sc.perturbation else 0.0,
         x0=x0,
+        grid=guide.grid if guide is not None else hold_grid(cfg, None, n_int, k),
         guide=guide,
         hold=hold,
+        theta=theta[0] if theta else np.zeros(0),
     )
 
 
@@ -299,14 +267,15 @@ def _locate_touchdown(F, xa, param, ta, L_per, first, n_steps, z_td):
     return ta + L, x, np.asarray(F(ta, xa, param, L)[2], dtype=float).ravel()
 
 
-def _period_times(mcfg: Config, grid: HoldGrid) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Start time, length, hold-interval index and whether it ends on an output sample, of every period.
+def _period_times(cfg: Config, grid: HoldGrid) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Start time, length, hold-interval index and whether it ends on an output sample, of every period of a run.
 
-    The periods are the output periods, or the segments of ``grid`` when the guidance period is shorter.
+    The periods are the output periods, or the segments of ``grid`` when the guidance period is shorter, up to the
+    run's t_f.
     """
-    dt_e, n_int, k = interval_layout(mcfg)
+    dt_e, n_int, k = interval_layout(cfg)
     n = k if grid.per_interval == 1 else grid.per_interval  # periods per interval
-    t_f = mcfg.scenario.t_f
+    t_f = cfg.scenario.t_f
     q = np.arange(n_int * n)
     i = q // n
     L = np.minimum(dt_e, t_f - i * dt_e) / n
@@ -315,12 +284,12 @@ def _period_times(mcfg: Config, grid: HoldGrid) -> tuple[np.ndarray, np.ndarray,
 
 
 def _batch_grid(lanes: Sequence[_Lane], mcfg: Config) -> tuple[HoldGrid, int, int]:
-    """The lanes' common hold grid, the periods per call and the guidance updates per output period computed
-    inside the compiled call (0: none, or between calls in Python: one guidance period per call)."""
+    """The first lane's hold grid, the periods per call and the guidance updates per output period computed
+    inside the compiled call (0: none, or between calls in Python: one guidance period per call). Sampled
+    lanes share their grid (:func:`simulate_many` groups them by t_f)."""
     guides = [ln.guide for ln in lanes]
     if guides[0] is None:
-        _, n_int, k = interval_layout(mcfg)
-        return hold_grid(mcfg, None, n_int, k), PERIODS_PER_CALL, 0
+        return lanes[0].grid, PERIODS_PER_CALL, 0
     grid = guides[0].grid
     if any(g.grid != grid for g in guides):
         raise ConfigError("the runs of one batch fly at different guidance rates (a controller's rate_hz); "
@@ -346,58 +315,77 @@ class _Flight:
 
 @dataclass
 class _Periods:
-    """The periods of a batch's calls (padded to whole calls) and the segments of the hold grid they hold.
+    """The periods of a batch's calls, per lane (its own t_f; padded to whole calls), and the segments of the hold
+    grid they hold.
 
     Without updates in the graph a period is a segment; with ``ku`` updates per output period, an output
     period of ``ku`` segments (``seg``: start, length, interval index of every segment).
     """
 
     t: np.ndarray
+    """(lanes, calls K): start of each period."""
     L: np.ndarray
     interval: np.ndarray
-    keep: np.ndarray
-    """Rows of the period ends kept as output samples (with row 0, the start)."""
-    tgrid: np.ndarray
-    """Time of each row: 0, then the end of each period."""
-    seg: tuple
-    n_out: int
+    keep: list
+    """Per lane: rows of the period ends kept as output samples (with row 0, the start)."""
+    tgrid: list
+    """Per lane: time of each row, 0, then the end of each period."""
+    seg: list
+    n_out: np.ndarray
+    """Per lane: its periods."""
     n_calls: int
 
 
-def _periods(mcfg: Config, grid: HoldGrid, K: int, ku: int) -> _Periods:
-    t_s, L_s, i_s, out_s = _period_times(mcfg, grid)
+def _periods(lanes: Sequence[_Lane], K: int, ku: int) -> _Periods:
+    per = [_period_times(ln.cfg, ln.grid) for ln in lanes]
     step = max(ku, 1)
-    t, L, interval = t_s[::step], L_s[::step], i_s[::step]
-    ends = (t_s + L_s)[step - 1 :: step]
-    keep = np.concatenate([[True], out_s if ku == 0 else np.ones(t.size, dtype=bool)])
-    n_out = t.size
-    n_calls = -(-n_out // K)
-    pad = n_calls * K - n_out
-    return _Periods(
-        np.concatenate([t, np.full(pad, mcfg.scenario.t_f)]), np.concatenate([L, np.zeros(pad)]),
-        np.concatenate([interval, np.full(pad, interval[-1])]), keep, np.concatenate([[0.0], ends]),
-        (t_s, L_s, i_s), n_out, n_calls,
-    )  # fmt: skip
+    n_out = np.array([t_s[::step].size for t_s, *_ in per])
+    n_calls = int(-(-n_out.max() // K))
+    T, L, I = (np.empty((len(lanes), n_calls * K)) for _ in range(3))
+    keep, tgrid = [], []
+    for j, (t_s, L_s, i_s, out_s) in enumerate(per):
+        pad = n_calls * K - n_out[j]
+        T[j] = np.concatenate([t_s[::step], np.full(pad, lanes[j].cfg.scenario.t_f)])
+        L[j] = np.concatenate([L_s[::step], np.zeros(pad)])
+        I[j] = np.concatenate([i_s[::step], np.full(pad, i_s[-1])])
+        keep.append(np.concatenate([[True], out_s if ku == 0 else np.ones(n_out[j], dtype=bool)]))
+        tgrid.append(np.concatenate([[0.0], (t_s + L_s)[step - 1 :: step]]))
+    return _Periods(T, L, I.astype(int), keep, tgrid, [p[:3] for p in per], n_out, n_calls)
 
 
 def _navigation(lanes: Sequence[_Lane], pr: _Periods, ku: int) -> np.ndarray:
     """(n, periods, 6 ku): the navigation errors (bias plus noise) of each output period's updates, per lane."""
-    nav = np.zeros((len(lanes), pr.t.size, NAV_SIZE * ku))
+    nav = np.zeros((len(lanes), pr.t.shape[1], NAV_SIZE * ku))
     for j, ln in enumerate(lanes):
         e = ln.guide.bias + ln.guide.noise  # as Guide.seen adds them
-        nav[j, : pr.n_out] = e.reshape(pr.n_out, NAV_SIZE * ku)
+        nav[j, : pr.n_out[j]] = e.reshape(pr.n_out[j], NAV_SIZE * ku)
     return nav
+
+
+def _call_params(pr: _Periods, sl: slice, act: np.ndarray, draws, amp, side: np.ndarray, theta) -> np.ndarray:
+    """(4 + len(side) + len(theta), K m): the parameters of one call's periods, lane-major: the thrust error of
+    each period's interval, the amplitude, ``side`` (the held commands (3, n), or the navigation errors
+    (n, periods, 6 ku)) and the run-time parameters ``theta`` (n_theta, n)."""
+    K, m = sl.stop - sl.start, act.size
+    nav = side.ndim == 3
+    n_side = side.shape[2] if nav else side.shape[0]
+    P = np.empty((4 + n_side + theta.shape[0], K * m))
+    P[0:3] = draws[act[:, None], pr.interval[act, sl], :].reshape(K * m, 3).T
+    P[3] = np.repeat(amp[act], K)
+    P[4 : 4 + n_side] = side[act, sl].reshape(K * m, -1).T if nav else np.repeat(side[:, act], K, axis=1)
+    P[4 + n_side :] = np.repeat(theta[:, act], K, axis=1)
+    return P
 
 
 def _run_batch(law: str, lanes: Sequence[_Lane], mcfg: Config, n_steps: int) -> list[tuple]:
     """Integrate lanes together. Returns per lane (t, X, thrust, status, reason, path minima, P) on the output grid.
 
     Path minima: [cmin, smin] up to the stop (every RK4 step, :func:`mss_casadi.events.segment_minima`); P: the
-    parameters of each output row. Lanes that stop leave the batch, which changes no lane's arithmetic. A sampled
-    flight's command is updated inside the compiled call when its guidance period divides the output period and
-    its law is a CasADi function (:func:`mss_casadi.stepper.updating_period_function`), else between calls of one
-    guidance period each (:mod:`mss_casadi.sampled`); a period shorter than the output period splits it into
-    segments, with steps of about the same length.
+    parameters of each output row. Lanes that stop leave the batch, which changes no lane's arithmetic; each lane
+    flies to its own t_f with its own run-time parameters. A sampled flight's command is updated inside the compiled
+    call when its guidance period divides the output period and its law is a CasADi function
+    (:func:`mss_casadi.stepper.updating_period_function`), else between calls of one guidance period each
+    (:mod:`mss_casadi.sampled`); a period shorter than the output period splits it into segments.
     """
     z_td = mcfg.simulation.touchdown_altitude
     n = len(lanes)
@@ -406,59 +394,59 @@ def _run_batch(law: str, lanes: Sequence[_Lane], mcfg: Config, n_steps: int) -> 
         n_steps = -(-n_steps // grid.segments_per_output)
     with _BUILD_LOCK:
         F1, _, thrust_fn = _model_functions(law, mcfg, n_steps)
-    pr = _periods(mcfg, grid, K, ku)
-    draws = np.stack([ln.draws for ln in lanes], axis=0)  # (n, n_int, 3)
+    pr = _periods(lanes, K, ku)
+    draws = np.zeros((n, max(ln.draws.shape[0] for ln in lanes), 3))  # (n, n_int, 3), each lane its own n_int
+    for j, ln in enumerate(lanes):
+        draws[j, : ln.draws.shape[0]] = ln.draws
     amp = np.array([ln.amp for ln in lanes])
     hold = np.stack([ln.hold for ln in lanes], axis=1)  # (0 or 3, n): the held commands
+    theta = np.stack([ln.theta for ln in lanes], axis=1)  # (0 or 10, n): the run-time parameters
     nav = _navigation(lanes, pr, ku) if ku else None
-    n_p = 4 + hold.shape[0]
+    n_rows = int(pr.n_out.max()) + 1
     X = np.stack([ln.x0 for ln in lanes], axis=1)  # (10, n)
-    buf = np.full((pr.n_out + 1, STATE.size, n), np.nan)
-    tbuf = np.full((pr.n_out + 1, 3, n), np.nan)
-    pbuf = np.full((pr.n_out + 1, n_p, n), np.nan)
+    buf = np.full((n_rows, STATE.size, n), np.nan)
+    tbuf = np.full((n_rows, 3, n), np.nan)
+    pbuf = np.full((n_rows, 4 + hold.shape[0] + theta.shape[0], n), np.nan)
     buf[0] = X
     for j, ln in enumerate(lanes):
-        p0 = np.concatenate([ln.draws[0], [ln.amp], ln.hold])
-        pbuf[0, :, j] = p0
+        pbuf[0, :, j] = p0 = np.concatenate([ln.draws[0], [ln.amp], ln.hold, ln.theta])
         tbuf[0, :, j] = np.asarray(thrust_fn(0.0, ln.x0, p0)).ravel()
-    t_f = mcfg.scenario.t_f
-    flights = [_Flight(pr.n_out, TIMEOUT, f"no touchdown before t_f = {t_f} s", np.full(2, np.inf)) for _ in range(n)]
+    flights = [_Flight(pr.n_out[j], TIMEOUT, f"no touchdown before t_f = {ln.cfg.scenario.t_f} s", np.full(2, np.inf))
+               for j, ln in enumerate(lanes)]  # fmt: skip
     act = np.arange(n)  # lanes still flying
     for c in range(pr.n_calls):
         if act.size == 0:
             break
         m = act.size
         sl = slice(c * K, (c + 1) * K)
-        if c and hold.size and not ku:  # guidance update c, from the lanes' states now
-            hold[:, act] = batch_commands([lanes[j].guide for j in act], c, pr.t[c * K], X[:, act])
-        P = np.empty((4 + (nav.shape[2] if ku else hold.shape[0]), K * m))
-        P[0:3] = draws[act][:, pr.interval[sl], :].reshape(K * m, 3).T
-        P[3] = np.repeat(amp[act], K)
-        P[4:] = nav[act, sl].reshape(K * m, -1).T if ku else np.repeat(hold[:, act], K, axis=1)
-        T0, Lm = np.tile(pr.t[sl], m)[None, :], np.tile(pr.L[sl], m)[None, :]
+        if c and hold.size and not ku:  # guidance update c, from the lanes' states now (one t_f per sampled batch)
+            hold[:, act] = batch_commands([lanes[j].guide for j in act], c, pr.t[act[0], c * K], X[:, act])
+        P = _call_params(pr, sl, act, draws, amp, nav if ku else hold, theta)
+        T0, Lm = pr.t[act, sl].reshape(1, -1), pr.L[act, sl].reshape(1, -1)
         Xn, Tn, Mn, Fn = _batch_function(law, mcfg, n_steps, m, K, ku)(X[:, act], T0, P, Lm)
         Xn, Tn, Mn = (np.asarray(A).reshape(A.shape[0], m, K) for A in (Xn, Tn, Mn))
-        rowp = np.vstack([P[:4], np.asarray(Fn)]) if ku else P  # each row's [e, amp, a_hold]
+        n_th = theta.shape[0]  # each row's [e, amp, a_hold, theta]
+        rowp = np.vstack([P[:4], np.asarray(Fn), P[P.shape[0] - n_th :]]) if ku else P
         q = np.arange(c * K, (c + 1) * K)
-        live = q < pr.n_out
-        event = (~np.all(np.isfinite(Xn), axis=0) | (Mn[0] <= z_td)) & live[None, :]
+        live = q[None, :] < pr.n_out[act][:, None]
+        event = (~np.all(np.isfinite(Xn), axis=0) | (Mn[0] <= z_td)) & live
         stopped = np.zeros(m, dtype=bool)
         for a, j in enumerate(act):
-            kk_end = int(live.sum())
+            kk_end, col = int(live[a].sum()), a * K
             for kk in np.nonzero(event[a])[0] if event[a].any() else ():
                 x_prev = (X[:, j] if kk == 0 else Xn[:, a, kk - 1]).copy()
                 if ku:
-                    done = _replay(flights[j], lanes[j].guide, x_prev, q[kk], ku, pr.seg, P[:4, a * K + kk],
-                                   n_steps, z_td, F1, thrust_fn)  # fmt: skip
+                    done = _replay(flights[j], lanes[j].guide, x_prev, q[kk], ku, pr.seg[j], P[:4, col + kk],
+                                   lanes[j].theta, n_steps, z_td, F1, thrust_fn)  # fmt: skip
                 else:
-                    done = _event(flights[j], Xn[:, a, kk], x_prev, q[kk], pr.t, pr.L, P[:, a * K + kk].copy(),
-                                  np.asarray(Fn)[0, a * K + kk], n_steps, z_td, F1, thrust_fn)  # fmt: skip
+                    done = _event(flights[j], Xn[:, a, kk], x_prev, q[kk], pr.t[j], pr.L[j], P[:, col + kk].copy(),
+                                  np.asarray(Fn)[0, col + kk], n_steps, z_td, F1, thrust_fn)  # fmt: skip
                 if done:
                     kk_end, stopped[a] = kk, True
                     break
             rows = slice(c * K + 1, c * K + 1 + kk_end)
             buf[rows, :, j], tbuf[rows, :, j] = Xn[:, a, :kk_end].T, Tn[:, a, :kk_end].T
-            pbuf[rows, :, j] = rowp[:, a * K : a * K + kk_end].T
+            pbuf[rows, :, j] = rowp[:, col : col + kk_end].T
             if kk_end:
                 flights[j].minima = np.minimum(flights[j].minima, Mn[1:, a, :kk_end].min(axis=1))
         X[:, act] = Xn[:, :, K - 1]
@@ -466,13 +454,14 @@ def _run_batch(law: str, lanes: Sequence[_Lane], mcfg: Config, n_steps: int) -> 
     return _outputs(flights, pr.tgrid, pr.keep, buf, tbuf, pbuf)
 
 
-def _replay(fl: _Flight, guide: Guide, x: np.ndarray, qo: int, ku: int, seg, p4, n_steps, z_td, F1, thrust_fn) -> bool:
+def _replay(fl: _Flight, guide: Guide, x: np.ndarray, qo: int, ku: int, seg, p4, theta, n_steps, z_td, F1,
+            thrust_fn) -> bool:  # fmt: skip
     """A possible touchdown or a non-finite state in output period ``qo`` of a lane updated in the graph: its
     ``ku`` guidance periods again one at a time (command, period function; the arithmetic of the compiled
     call), each handled by :func:`_event`. True if the flight stops in it."""
     t_s, L_s, _ = seg
     for s in range(qo * ku, (qo + 1) * ku):
-        param = np.concatenate([p4, guide.command(s, t_s[s], x)])
+        param = np.concatenate([p4, guide.command(s, t_s[s], x), theta])
         xf, _, mn, first = (np.asarray(o, dtype=float).ravel() for o in F1(t_s[s], x, param, L_s[s]))
         if (not np.all(np.isfinite(xf)) or mn[0] <= z_td) and _event(
             fl, xf, x, s, t_s, L_s, param, first[0], n_steps, z_td, F1, thrust_fn
@@ -485,11 +474,12 @@ def _replay(fl: _Flight, guide: Guide, x: np.ndarray, qo: int, ku: int, seg, p4,
 
 
 def _outputs(flights: Sequence["_Flight"], tgrid, keep, buf, tbuf, pbuf) -> list[tuple]:
-    """Per lane (t, X, thrust, status, reason, path minima, P): the rows ``keep`` (the output grid) up to its stop."""
+    """Per lane (t, X, thrust, status, reason, path minima, P): its rows ``keep[j]`` (the output grid, times
+    ``tgrid[j]``) up to its stop."""
     out = []
     for j, fl in enumerate(flights):
-        rows = np.nonzero(keep[: fl.end + 1])[0]
-        t, Xs, Ts, Ps = tgrid[rows], buf[rows, :, j], tbuf[rows, :, j], pbuf[rows, :, j]
+        rows = np.nonzero(keep[j][: fl.end + 1])[0]
+        t, Xs, Ts, Ps = tgrid[j][rows], buf[rows, :, j], tbuf[rows, :, j], pbuf[rows, :, j]
         if fl.touch is not None:
             t_td, x_td, th = fl.touch
             t, Xs, Ts = np.append(t, t_td), np.vstack([Xs, x_td]), np.vstack([Ts, th])
@@ -524,8 +514,9 @@ def simulate_many(
 ) -> list[Summary]:
     """Terminal summaries of many runs of ``law``, integrated in batches by the compiled RK4 scheme.
 
-    The configurations may differ in their per-run scenario fields (r0, v0, seed, perturbation, thrust error);
-    runs that differ in anything else are grouped by model. A run's summary does not depend on the other runs in
+    The configurations may differ in their per-run scenario fields (r0, v0, seed, perturbation, thrust error), their
+    final time t_f and their gains (run-time parameters of one compiled model, :func:`model_config`); runs that differ
+    in anything else are grouped by model. A run's summary does not depend on the other runs in
     the call. ``wall_time_s`` is the run's share of its batch's wall time.
 
     Parameters
@@ -553,15 +544,15 @@ def simulate_many(
     batch = integer("batch", batch, 1, f"must be a positive integer; e.g. {DEFAULT_BATCH}")
     cfgs = [check_config(c) for c in cfgs]
     results: list[Summary | None] = [None] * len(cfgs)
-    groups: dict[Config, list[int]] = {}
-    for idx, c in enumerate(cfgs):
-        groups.setdefault(model_config(c), []).append(idx)
-    for mcfg, idxs in groups.items():
-        _, n_int, k = _layout(mcfg, steps_per_period)
+    groups: dict[tuple, list[int]] = {}
+    for idx, c in enumerate(cfgs):  # by compiled model; a sampled flight's batch shares its t_f (its update grid)
+        groups.setdefault((_model(law, c), c.scenario.t_f if sampled(law, c) else None), []).append(idx)
+    for (mcfg, _), idxs in groups.items():
+        k = _layout(mcfg, steps_per_period)[2]
         for s in range(0, len(idxs), batch):
             chunk = idxs[s : s + batch]
             wall0 = time.perf_counter()
-            lanes = [_lane(law, cfgs[i], mcfg, n_int, k) for i in chunk]
+            lanes = [_lane(law, cfgs[i], mcfg, k) for i in chunk]
             runs = _run_batch(law, lanes, mcfg, steps_per_period)
             share = (time.perf_counter() - wall0) / len(chunk)
             for i, (t, Xs, Ts, st, rs, path, _) in zip(chunk, runs):
@@ -589,11 +580,10 @@ def simulate_fast(law: str, cfg: Config | None = None, *, steps_per_period: int 
     check_law(law)
     cfg = check_config(cfg or Config())
     wall0 = time.perf_counter()
-    mcfg = model_config(cfg)
-    _, n_int, k = _layout(mcfg, steps_per_period)
-    ln = _lane(law, cfg, mcfg, n_int, k)
+    mcfg = _model(law, cfg)
+    ln = _lane(law, cfg, mcfg, _layout(mcfg, steps_per_period)[2])
     (t, Xs, _, st, rs, path, P), = _run_batch(law, [ln], mcfg, steps_per_period)
-    traj = trajectory_from_states(law, cfg, t, Xs, P)
+    traj = trajectory_from_states(law, cfg, t, Xs, P[:, : P.shape[1] - ln.theta.size])  # without theta
     summary = summarize(law, cfg, traj, st, rs, time.perf_counter() - wall0, path_clearance=path)
     return SimulationResult(summary=summary, trajectory=traj, config=cfg)
 

@@ -41,6 +41,7 @@ import numpy as np
 from .barriers import barrier_distances, divert_term, vertical_barrier
 from .config import Config
 from .errors import ConfigError
+from .runparams import bind
 
 __all__ = [
     "Law",
@@ -530,20 +531,18 @@ def guidance_function(law: str, cfg: Config, literal_gravity: bool = False) -> c
     ----------
     law : str
         Registered law name.
-    cfg : Config
-        The configuration the function is built for.
+    cfg : Config or RuntimeModel
+        The configuration the function is built for (a :class:`~mss_casadi.runparams.RuntimeModel`: a fifth input
+        ``theta``, the run-time t_f and gains).
     literal_gravity : bool, optional
         Build the literal eq. (accMain) (docs/deviations.md, deviation 1; default False).
     """
     check_law(law)
-    t = ca.SX.sym("t")
-    r = ca.SX.sym("r", 3)
-    v = ca.SX.sym("v", 3)
-    m = ca.SX.sym("m")
-    out = guidance_expressions(law, cfg, t, r, v, m, literal_gravity=literal_gravity)
-    return ca.Function(
-        law.replace("-", "_"), [t, r, v, m], [out[k] for k in OUTPUTS], ["t", "r", "v", "m"], list(OUTPUTS)
-    )
+    t, r, v, m = ca.SX.sym("t"), ca.SX.sym("r", 3), ca.SX.sym("v", 3), ca.SX.sym("m")
+    view, theta = bind(cfg)  # a RuntimeModel: t_f and gains are the input theta (mss_casadi.runparams)
+    out = guidance_expressions(law, view, t, r, v, m, literal_gravity=literal_gravity)
+    names = ["t", "r", "v", "m"] + ["theta"] * len(theta)
+    return ca.Function(law.replace("-", "_"), [t, r, v, m, *theta], [out[k] for k in OUTPUTS], names, list(OUTPUTS))
 
 
 # ------------------------------------------------------------- built-in laws

@@ -22,7 +22,7 @@ import numpy as np
 
 from .conditions import check_navigation, guidance_period, navigation_draws
 from .config import Config
-from .dynamics import STATE, sampled
+from .dynamics import STATE, runtime_arguments, sampled
 from .errors import ConfigError
 from .guidance import controller_command, get_law, guidance_function, make_controller
 
@@ -121,6 +121,7 @@ class Guide:
         self.grid = hold_grid(cfg, rate, n_int, k)
         self.bias, self.noise = navigation_draws(cfg.navigation, cfg.scenario.seed, self.grid.n_updates)
         self.fn = guidance_function(law, model or cfg) if self.controller is None else None
+        self.theta = runtime_arguments(law, cfg, model)  # [the run's t_f and gains] for a RuntimeModel, else []
         self.maps: dict = {}  # the function mapped over n lanes (batch_commands)
 
     def seen(self, u: int, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -151,7 +152,7 @@ class Guide:
         r, v = self.seen(u, x)
         if self.controller is not None:
             return controller_command(self.controller, self.law, t, r, v, float(x[STATE.m]))
-        return np.asarray(self.fn(t, r, v, x[STATE.m])[0], dtype=float).ravel()
+        return np.asarray(self.fn(t, r, v, x[STATE.m], *self.theta)[0], dtype=float).ravel()
 
     def initial_state(self, cfg: Config) -> tuple[np.ndarray, np.ndarray]:
         """(x(0), a_hold of update 0): the scenario's state with the lag state at the first held command.
@@ -284,4 +285,5 @@ def batch_commands(guides: list[Guide], u: int, t: float, X: np.ndarray) -> np.n
     V = np.column_stack([s[1] for s in seen])
     g0 = guides[0]
     mapped = g0.maps.get(len(guides)) or g0.maps.setdefault(len(guides), g0.fn.map(len(guides)))
-    return np.asarray(mapped(t, R, V, X[STATE.m][None, :])[0], dtype=float)
+    theta = [np.column_stack([g.theta[0] for g in guides])] if g0.theta else []
+    return np.asarray(mapped(t, R, V, X[STATE.m][None, :], *theta)[0], dtype=float)

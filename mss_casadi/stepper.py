@@ -42,6 +42,7 @@ from .config import Config
 from .dynamics import HOLD, PARAM_SIZE, STATE, closed_loop_functions, param_size
 from .events import end_minima_function, segment_minima_function
 from .guidance import guidance_function
+from .runparams import runtime_size
 
 __all__ = [
     "LOCAL_TOL",
@@ -368,7 +369,8 @@ def updating_period_function(
     then as the navigation reports it, held over :func:`period_function`'s ``n_steps`` steps of that period
     (the held command is ``p[HOLD]`` of :func:`mss_casadi.dynamics.closed_loop_expressions`, the one equation).
     ``q = [e (3), amp, (e_r,s, e_v,s) for each update]`` (the navigation errors, bias plus noise, drawn in
-    Python); ``minima`` over all periods, ``a_hold`` the last update's command. One call (compiled as
+    Python), then ``theta`` for a :class:`~mss_casadi.runparams.RuntimeModel`; ``minima`` over all periods,
+    ``a_hold`` the last update's command. One call (compiled as
     one C function) replaces ``updates`` calls of the period function with a command computed between them.
 
     Parameters
@@ -393,13 +395,15 @@ def updating_period_function(
     F = period_function(law, cfg, n_steps, tol, halvings)
     g = guidance_function(law, cfg)
     t0, x0, L = ca.MX.sym("t0"), ca.MX.sym("x", STATE.size), ca.MX.sym("L")
-    q = ca.MX.sym("q", PARAM_SIZE + NAV_SIZE * updates)
+    n_theta = runtime_size(cfg)  # a RuntimeModel: the run-time t_f and gains theta, last in q and p
+    q = ca.MX.sym("q", PARAM_SIZE + NAV_SIZE * updates + n_theta)
+    theta = [q[q.numel() - n_theta :]] if n_theta else []
     x, minima = x0, ca.MX(ca.DM([math.inf] * 3))
     for s in range(updates):
         ts = t0 + s * L if s else t0
         e = q[PARAM_SIZE + NAV_SIZE * s : PARAM_SIZE + NAV_SIZE * (s + 1)]
-        a_hold = g(ts, x[STATE.r] + e[:3], x[STATE.v] + e[3:], x[STATE.m])[0]
-        x, thrust, mn, _ = F(ts, x, ca.vertcat(q[:PARAM_SIZE], a_hold), L)
+        a_hold = g(ts, x[STATE.r] + e[:3], x[STATE.v] + e[3:], x[STATE.m], *theta)[0]
+        x, thrust, mn, _ = F(ts, x, ca.vertcat(q[:PARAM_SIZE], a_hold, *theta), L)
         minima = ca.fmin(minima, mn)
     assert HOLD == slice(PARAM_SIZE, PARAM_SIZE + 3)  # the period function's p = [e, amp, a_hold]
     return ca.Function(

@@ -28,10 +28,10 @@ LAYERS = [
      "values; the frozen configuration sections (plain data, loadable from TOML).",
      ["published", "status", "validate", "errors", "sections", "conditions", "config"]),
     ("model", "Model", "Terrain, barrier polynomials, divert term; the law registry and the laws' CasADi "
-     "terms; user laws; the lander model and the named state.", ["barriers", "guidance", "userlaws", "dynamics"]),
+     "terms; user laws; the lander model and the named state.", ["barriers", "guidance", "userlaws", "runparams", "dynamics"]),
     ("simulation", "Simulation", "The CVODES closed loop, sampled guidance, events between samples, the "
      "compiled campaign integrator, Definition 1 and event times.",
-     ["simulate", "sampled", "events", "fastsim", "stepper", "analysis"]),
+     ["simulate", "sampled", "events", "fastsim", "stepper", "compiled", "analysis"]),
     ("campaigns", "Campaigns", "Serial, process-pool and Dask execution; Table 1 states; campaigns, tasks "
      "and seeds; the SQLite store; statistics and the t-test.",
      ["executor", "sampling", "campaign", "runrows", "store", "stats"]),

@@ -1,0 +1,87 @@
+"""Compilation of CasADi functions into shared libraries cached on disk (the campaign integrator's C code).
+
+CasADi's code generator writes the C source of a function; it is compiled once with the system C compiler (flags:
+-O2, no fast-math, no FMA contraction) into a shared library in the cache folder (``MSS_CASADI_CACHE``, default
+``~/.cache/mss-casadi``), named by a hash of the source, the flags and CasADi's version: a changed model or
+integrator gets a new library, and every process loads the cached one. Without a compiler (or with
+``MSS_CASADI_NO_COMPILE=1``) the function itself is returned (CasADi's virtual machine: slower, same model).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import warnings
+from pathlib import Path
+
+import casadi as ca
+
+__all__ = ["compile_function", "compiled_available"]
+
+
+def _cache_dir() -> Path:
+    return Path(os.environ.get("MSS_CASADI_CACHE") or Path.home() / ".cache" / "mss-casadi")
+
+
+def _compiler() -> str | None:
+    if os.environ.get("MSS_CASADI_NO_COMPILE", "") not in ("", "0"):
+        return None
+    return shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+
+
+def compiled_available() -> bool:
+    """True when a C compiler is found (and compilation is not turned off)."""
+    return _compiler() is not None
+
+
+_CFLAGS = ("-O2", "-fPIC", "-shared", "-fno-fast-math", "-ffp-contract=off")
+
+
+def compile_function(fun: ca.Function) -> tuple[ca.Function, bool]:
+    """``(function, compiled)``: ``fun`` as a compiled shared library, or ``fun`` itself as fallback.
+
+    The C source from CasADi's code generator is hashed (with the compiler flags and CasADi's version) to name
+    the library in the cache folder, so a library is compiled once per model and reused by every process.
+    Contraction into fused multiply-adds is off so that results do not depend on the CPU's instruction set.
+
+    Parameters
+    ----------
+    fun : casadi.Function
+        The function to compile.
+
+    Returns
+    -------
+    tuple of (casadi.Function, bool)
+    """
+    cc = _compiler()
+    if cc is None:
+        return fun, False
+    name = fun.name()
+    cg = ca.CodeGenerator(name + ".c", {"with_header": False})
+    cg.add(fun)
+    src = cg.dump()
+    key = hashlib.sha256((src + " ".join(_CFLAGS) + ca.__version__).encode()).hexdigest()[:20]
+    cache = _cache_dir()
+    lib = cache / f"{name}_{key}.so"
+    if not lib.exists():
+        try:
+            cache.mkdir(parents=True, exist_ok=True)
+            with tempfile.TemporaryDirectory(dir=cache) as tmp:
+                c_file = Path(tmp) / f"{name}.c"
+                c_file.write_text(src)
+                so_tmp = Path(tmp) / f"{name}.so"
+                subprocess.run([cc, *_CFLAGS, "-o", str(so_tmp), str(c_file), "-lm"], check=True, capture_output=True)
+                os.replace(so_tmp, lib)  # atomic: concurrent builders of the same key agree
+        except (OSError, subprocess.CalledProcessError) as exc:
+            detail = getattr(exc, "stderr", b"") or b""
+            warnings.warn(
+                f"compiling the campaign integrator failed ({exc}; {detail.decode(errors='replace')[:200]}); "
+                f"falling back to CasADi's virtual machine (slower, same model)",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+            return fun, False
+    return ca.external(name, str(lib)), True
