@@ -384,8 +384,9 @@ class StoredRuns(Executed):
     """The shared sample's initial states."""
     rejected: list[Rejection]
     """The draws the exclusion rule rejected on the way."""
-    rows: list[list[dict]]
-    """Stored rows of each campaign's selection (laws x cases x first n states), sorted, in campaign order."""
+    rows: list
+    """Stored rows of each campaign's selection (laws x cases x first n states), sorted, in campaign order (or,
+    with ``collect``, what it made of each campaign's store)."""
 
 
 #: Seconds between looks at the store while another process runs claimed runs.
@@ -434,8 +435,8 @@ def run_stored(
     progress: bool = True,
     scheduler_timeout: float = SCHEDULER_TIMEOUT_S,
     desc: str = "montecarlo",
-    **postfix,
-) -> StoredRuns:
+    collect: Callable[[RunStore, CampaignConfig], object] | None = None, **postfix,
+) -> StoredRuns:  # fmt: skip
     """Run (or resume) campaigns of one sample into one store file, all tasks through one executor.
 
     The campaigns share the seed, dispersion, ``n`` and scenario of ``campaigns[0]`` (they may differ in the model,
@@ -449,8 +450,9 @@ def run_stored(
     ----------
     campaigns, store_path, multi
         The campaigns; the store file (None: in memory); ``multi``: a file of several campaigns, the sweep's.
-    workers, scheduler, chunk, default_chunk, progress, scheduler_timeout, desc, **postfix
-        As :func:`run_campaign`; ``chunk`` defaults to ``default_chunk``; ``desc`` and ``postfix`` label the bar.
+    workers, scheduler, chunk, default_chunk, progress, scheduler_timeout, desc, collect, **postfix
+        As :func:`run_campaign`; ``chunk`` defaults to ``default_chunk``; ``desc`` and ``postfix`` label the bar;
+        ``rows`` holds ``collect(store, campaign)`` of each campaign (None: its rows).
     """
     workers = check_workers(workers)
     if chunk is not None:
@@ -458,8 +460,7 @@ def run_stored(
     chunk = chunk or default_chunk
     wall0 = time.perf_counter()
     stores: dict[str, RunStore] = {}
-    sample = None
-    executed = skipped = 0
+    sample, executed, skipped = None, 0, 0
 
     def store_rows(rows: list[dict]) -> None:
         nonlocal executed
@@ -492,7 +493,7 @@ def run_stored(
                           total=todo, desc=desc, progress=progress, left_to_others=lambda: skipped, **postfix)  # fmt: skip
                 if (executed == before and skipped == 0) or not _wait_for_others(campaigns, stores, desc, progress):
                     break
-            rows = [stores[cc.campaign_id].rows(laws=cc.laws, cases=cc.cases, n=cc.n) for cc in campaigns]
+            rows = [(collect or _selection_rows)(stores[cc.campaign_id], cc) for cc in campaigns]
         finally:
             if sample is not None:
                 sample.flush()
@@ -502,6 +503,10 @@ def run_stored(
         sample.states, sample.rejected, rows, executed=executed,
         wall_time_s=time.perf_counter() - wall0, store_path=Path(store_path) if store_path else None,
     )  # fmt: skip
+
+
+def _selection_rows(store: RunStore, cc: CampaignConfig) -> list[dict]:
+    return store.rows(laws=cc.laws, cases=cc.cases, n=cc.n)
 
 
 def _selected(keys: set[tuple[str, str, int]], cc: CampaignConfig) -> set[tuple[str, str, int]]:
@@ -519,8 +524,10 @@ class CampaignResult(Executed):
     """Its initial states."""
     rejected: list[Rejection]
     """The draws the exclusion rule rejected on the way."""
-    rows: list[dict]
-    """All stored rows of the campaign's selection (laws x cases x first n states), sorted."""
+    rows: list[dict] | None
+    """All stored rows of the campaign's selection (laws x cases x first n states), sorted (None with ``collect``)."""
+    collected: object = None
+    """What ``collect`` made of the store (:func:`run_campaign`); None without it."""
 
 
 def run_campaign(
@@ -532,6 +539,7 @@ def run_campaign(
     chunk: int | None = None,
     progress: bool = True,
     scheduler_timeout: float = SCHEDULER_TIMEOUT_S,
+    collect: Callable[[RunStore, CampaignConfig], object] | None = None,
 ) -> CampaignResult:
     """Run (or resume) a campaign; rows go to ``store_path`` as each task finishes.
 
@@ -545,13 +553,18 @@ def run_campaign(
         ``workers``: 0 runs in this process, W >= 1 a pool of W processes (default all cores); ``scheduler``: a Dask
         scheduler address (then ``workers`` is ignored), ``scheduler_timeout`` the seconds to wait for it (default 5);
         ``chunk``: runs per task (default 32 with the fast integrator, 4 with CVODES); ``progress``: the progress bar.
+    collect : callable or None, optional
+        ``collect(store, ccfg)``, called with the open store after the runs, gives ``collected``, and no row is
+        read back (``rows`` is None): statistics of a campaign of any size (:mod:`mss_casadi.storestats`).
+        None (default): ``rows`` holds every row of the selection.
     """
     done = run_stored(
         [ccfg], store_path, workers=workers, scheduler=scheduler, chunk=chunk,
         default_chunk=DEFAULT_BATCH if ccfg.integrator == "fast" else 4, progress=progress,
-        scheduler_timeout=scheduler_timeout,
+        scheduler_timeout=scheduler_timeout, collect=collect,
     )  # fmt: skip
     return CampaignResult(
-        config=ccfg, states=done.states, rejected=done.rejected, rows=done.rows[0],
+        config=ccfg, states=done.states, rejected=done.rejected, rows=None if collect else done.rows[0],
+        collected=done.rows[0] if collect else None,
         executed=done.executed, wall_time_s=done.wall_time_s, store_path=done.store_path,
     )  # fmt: skip

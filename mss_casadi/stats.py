@@ -48,12 +48,14 @@ __all__ = [
     "TABLE_NUMBERS",
     "row_value",
     "law_statistics",
+    "statistics_from",
     "campaign_statistics",
     "FIGURE_NAMES",
     "XY_FIGURE",
     "CASE_TEXT",
     "PairedTest",
     "paired_fuel_ttest",
+    "paired_test_from",
     "paired_test_line",
     "small_sample_note",
     "table_markdown",
@@ -238,12 +240,23 @@ def law_statistics(rows: Sequence[dict], runs: str = "safe") -> dict:
         ``runs`` is not one of :data:`SELECTIONS`.
     """
     used = select_runs(rows, runs)
-    out: dict = {q: mean_sd(np.array([row_value(r, q) for r in used], dtype=float)) for q in QUANTITIES}
-    out["terrain_hits"] = int(sum(bool(r["terrain_violated"]) for r in rows if r["status"] != FAILED))
-    out["failures"] = sum(r["status"] == FAILED for r in rows)
-    out["runs"] = len(rows)
-    out["used"] = len(used)
-    out["outcomes"] = outcome_counts(rows)
+    values = {q: np.array([row_value(r, q) for r in used], dtype=float) for q in QUANTITIES}
+    hits = int(sum(bool(r["terrain_violated"]) for r in rows if r["status"] != FAILED))
+    return statistics_from(values, outcome_counts(rows), hits)
+
+
+def statistics_from(values: dict, outcomes: dict[str, int], terrain_hits: int) -> dict:
+    """:func:`law_statistics` from its parts (also built by the store's SQL pass, :mod:`mss_casadi.storestats`).
+
+    Parameters
+    ----------
+    values, outcomes, terrain_hits
+        Each of :data:`QUANTITIES` over the selected runs in index order (arrays); the count of each outcome
+        over all the runs (:func:`outcome_counts`); the runs that did not fail with a terrain contact.
+    """
+    out: dict = {q: mean_sd(values[q]) for q in QUANTITIES}
+    out.update(terrain_hits=int(terrain_hits), failures=outcomes.get(FAILED, 0), runs=sum(outcomes.values()),
+               used=len(values[QUANTITIES[0]]), outcomes=outcomes)  # fmt: skip
     return out
 
 
@@ -309,7 +322,17 @@ def paired_fuel_ttest(
         ``pairs`` is not one of :data:`SELECTIONS`.
     """
     _check_selection("pairs", pairs)
-    fa, fb = _fuel_by_index(rows, a, case, pairs), _fuel_by_index(rows, b, case, pairs)
+    return paired_test_from(_fuel_by_index(rows, a, case, pairs), _fuel_by_index(rows, b, case, pairs), pairs)
+
+
+def paired_test_from(fa: dict[int, float], fb: dict[int, float], pairs: str = "safe") -> PairedTest | None:
+    """:func:`paired_fuel_ttest` from each law's fuel by index, ``fa`` H1's larger (None under two common indices).
+
+    Parameters
+    ----------
+    fa, fb, pairs
+        Fuel of law ``a`` and of law ``b`` by initial-state index; the selection they are over ("safe", "all").
+    """
     idx = sorted(set(fa) & set(fb))
     if len(idx) < 2:
         return None

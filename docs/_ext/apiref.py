@@ -33,8 +33,8 @@ LAYERS = [
      "compiled campaign integrator, Definition 1 and event times.",
      ["simulate", "sampled", "events", "fastsim", "stepper", "compiled", "analysis"]),
     ("campaigns", "Campaigns", "Serial, process-pool and Dask execution; Table 1 states; campaigns, tasks "
-     "and seeds; the SQLite store; statistics and the t-test.",
-     ["executor", "sampling", "campaign", "runrows", "store", "stats"]),
+     "and seeds; the SQLite store; statistics and the t-test (also by SQL from the store).",
+     ["executor", "sampling", "campaign", "runrows", "store", "stats", "storestats"]),
     ("reference", "Reference", "The lossless-convexification fuel optimum and the fuel-optimality gap.",
      ["lcvx", "gap"]),
     ("analyses", "Analyses", "The computations behind each study; the symbolic checks.",

@@ -26,6 +26,7 @@ from ..fastsim import DEFAULT_STEPS_PER_PERIOD
 from ..guidance import law_labels
 from ..outputs import output_dir
 from ..published import PAPER_T_STAT
+from ..storestats import stored_paired_test, stored_statistics
 from ..stats import (
     CASE_TEXT,
     FIGURE_NAMES,
@@ -114,6 +115,7 @@ def run(
     scheduler: str | None = None,
     chunk: int | None = None,
     progress: bool = False,
+    keep_rows: bool = True,
 ) -> MonteCarloStudy:
     """Run (or resume from ``store``) the campaign of ``cfg``, its statistics and t-tests.
 
@@ -147,6 +149,11 @@ def run(
         Runs per task; None for the default (32 with the fast integrator, 4 with CVODES).
     progress : bool, optional
         Show a progress bar on stderr (default False).
+    keep_rows : bool, optional
+        True (default): read every row back (``campaign.rows``, the figures' data) and take the statistics
+        from them; False: take the same statistics and t-tests from the store by SQL
+        (:mod:`mss_casadi.storestats`) and read no row (``campaign.rows`` is None; :func:`write` then writes
+        the tables only): a campaign of any size in flat memory.
 
     Returns
     -------
@@ -160,11 +167,25 @@ def run(
     """
     ccfg = campaign_config(cfg, n=n, seed=seed, laws=laws, cases=cases, dispersion=dispersion,
                            integrator=integrator, steps_per_period=steps_per_period)  # fmt: skip
-    res = run_campaign(ccfg, store, workers=workers, scheduler=scheduler, chunk=chunk, progress=progress)
-    stats = campaign_statistics(res.rows, ccfg.laws, ccfg.cases)
-    tests = {case: paired_fuel_ttest(res.rows, case) for case in ccfg.cases}
-    tests_all = {case: paired_fuel_ttest(res.rows, case, pairs="all") for case in ccfg.cases}
+    res = run_campaign(ccfg, store, workers=workers, scheduler=scheduler, chunk=chunk, progress=progress,
+                       collect=None if keep_rows else _stored_summary)  # fmt: skip
+    if keep_rows:
+        stats = campaign_statistics(res.rows, ccfg.laws, ccfg.cases)
+        tests = {case: paired_fuel_ttest(res.rows, case) for case in ccfg.cases}
+        tests_all = {case: paired_fuel_ttest(res.rows, case, pairs="all") for case in ccfg.cases}
+    else:
+        stats, tests, tests_all = res.collected
     return MonteCarloStudy(config=ccfg, campaign=res, statistics=stats, tests=tests, tests_all=tests_all)
+
+
+def _stored_summary(store, ccfg: CampaignConfig) -> tuple[dict, dict, dict]:
+    """The statistics and both t-tests of each case of ``ccfg``'s selection, from its open store by SQL."""
+    def test(case: str, pairs: str) -> PairedTest | None:  # as from the rows: None unless both laws are run
+        both = {"aug-osg", "mss-otalg"} <= set(ccfg.laws)
+        return stored_paired_test(store, case, pairs=pairs, n=ccfg.n) if both else None
+
+    stats = stored_statistics(store, ccfg.laws, ccfg.cases, n=ccfg.n)
+    return stats, {c: test(c, "safe") for c in ccfg.cases}, {c: test(c, "all") for c in ccfg.cases}
 
 
 def _test_lines(case: str, tests: dict, tests_all: dict, states: int | None = None) -> list[str]:
@@ -226,7 +247,8 @@ def write(result: MonteCarloStudy, out: str | Path, *, figures: bool = True) -> 
     out : str or pathlib.Path
         Output folder (created if needed).
     figures : bool, optional
-        Also draw the box plots and the xy dispersion (default True).
+        Also draw the box plots and the xy dispersion (default True; they need the rows: none after
+        ``run(..., keep_rows=False)``).
 
     Returns
     -------
@@ -235,7 +257,7 @@ def write(result: MonteCarloStudy, out: str | Path, *, figures: bool = True) -> 
     """
     out = output_dir(out)
     files = write_tables(result.statistics, out, law_labels(), result.tests, result.tests_all)
-    if figures:
+    if figures and result.campaign.rows is not None:  # keep_rows=False: the tables only
         from ..plotting.montecarlo import write_figures
 
         ccfg = result.config
@@ -267,8 +289,9 @@ def report(result: MonteCarloStudy) -> str:
     """
     ccfg, res = result.config, result.campaign
     where = f"in [{res.store_path.name}]({res.store_path.name})" if res.store_path else "(not stored)"
+    runs = sum(st["runs"] for laws in result.statistics["cases"].values() for st in laws.values())
     md = [f"Campaign {ccfg.campaign_id}: n = {ccfg.n}, seed = {ccfg.seed}, Table 1 read as {ccfg.dispersion}; "
-          f"{len(res.rows)} runs {where}.\n"]  # fmt: skip
+          f"{runs} runs {where}.\n"]  # fmt: skip
     for case in (c for c in FIGURE_NAMES if c in result.tests):
         fig = FIGURE_NAMES[case]
         md.append(
