@@ -1,29 +1,27 @@
 """Closed-loop simulation with CVODES (through CasADi), touchdown detection and terminal summary.
 
-The flight is integrated interval by interval: each thrust-error draw is held
-over ``scenario.thrust_error_interval`` seconds (docs/deviations.md, deviation 7), so CVODES is
-restarted at each interval boundary. Time is scaled inside each call
-(x' = L f(t0 + L s, x), s in [0, 1]) so that one compiled integrator serves
-every interval. The first touchdown (r_z = ``simulation.touchdown_altitude``)
-and the terrain clearance are found between the output samples, on a 5 ms
-event grid (:mod:`mss_casadi.events`); the touchdown is located to 1e-9 s by
-:func:`~mss_casadi.events.locate_touchdown`, each iterate an integrator call.
-"""
+Each thrust-error draw is held over ``scenario.thrust_error_interval`` seconds
+(docs/deviations.md, deviation 7), so CVODES is restarted at each interval
+boundary (:mod:`mss_casadi.cvodes`); continuous guidance integrates the whole
+flight in one call, sampled guidance one call per guidance segment. The first
+touchdown (r_z = ``simulation.touchdown_altitude``) and the terrain clearance
+are found between the output samples, on a 5 ms event grid
+(:mod:`mss_casadi.events`); the touchdown is located to 1e-9 s by
+:func:`~mss_casadi.events.locate_touchdown`, each iterate an integrator call."""
 
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 import time
 from dataclasses import dataclass, field
 
-import casadi as ca
 import numpy as np
 
 from .barriers import check_config, terrain_model
 from .config import Config
-from .dynamics import STATE, closed_loop_functions, initial_state, param_size
+from .cvodes import _event_substeps, _integrator, _loop_flight, _one_call_flight, integration_failure
+from .dynamics import STATE, closed_loop_functions, initial_state
 from .errors import ConfigError
 from .events import EVENT_DT, locate_touchdown, path_minima
 from .guidance import check_law
@@ -238,97 +236,6 @@ def thrust_error_draws(cfg: Config, n_intervals: int | None = None) -> np.ndarra
     return rng.uniform(-sc.thrust_error_bound, sc.thrust_error_bound, size=(n_intervals, 3))
 
 
-@functools.lru_cache(maxsize=64)
-def _integrator(law: str, cfg: Config, n_out: int) -> ca.Function:
-    f, _ = closed_loop_functions(law, cfg)
-    s = ca.SX.sym("s")
-    x = ca.SX.sym("x", STATE.size)
-    p = ca.SX.sym("p", param_size(law, cfg))
-    t0 = ca.SX.sym("t0")
-    L = ca.SX.sym("L")
-    ode = L * f(t0 + L * s, x, p)
-    so = cfg.simulation
-    opts = {
-        "abstol": so.atol,
-        "reltol": so.rtol,
-        "max_num_steps": so.max_steps,
-        "print_stats": False,
-        "show_eval_warnings": False,
-    }
-    grid = np.linspace(0.0, 1.0, n_out + 1)[1:]
-    dae = {"t": s, "x": x, "p": ca.vertcat(p, t0, L), "ode": ode}
-    return ca.integrator("closed_loop", "cvodes", dae, 0.0, grid, opts)
-
-
-def _run_interval(F: ca.Function, x0: np.ndarray, param: np.ndarray, t0: float, L: float) -> np.ndarray:
-    res = F(x0=x0, p=np.concatenate([param, [t0, L]]))
-    return np.asarray(res["xf"])  # (STATE.size, n_out)
-
-
-#: What each CVODES failure flag means for a flight, and what to do about it.
-_CVODES_FLAGS = {
-    "CV_TOO_MUCH_WORK": "CVODES used up simulation.max_steps = {max_steps} steps in one interval",
-    "CV_TOO_MUCH_ACC": "CVODES cannot reach the tolerances simulation.rtol = {rtol:g}, atol = {atol:g} (loosen them)",
-    "CV_ERR_FAILURE": "CVODES' error test failed again and again",
-    "CV_CONV_FAILURE": "CVODES' corrector did not converge",
-    "RHSFUNC": "the closed loop evaluated to NaN or inf",
-}
-
-
-def integration_failure(exc: BaseException | str, t_start: float, t_end: float, cfg: Config) -> str:
-    """The reason of a failed flight in words a user can act on: when, what the integrator reported, what to check.
-
-    Parameters
-    ----------
-    exc : BaseException or str
-        The integrator's error (CasADi's text names the CVODES flag) or a description such as "non-finite state".
-    t_start, t_end : float
-        The interval it could not cross [s].
-    cfg : Config
-        The flight's configuration (its ``simulation`` settings are named in the text).
-
-    Returns
-    -------
-    str
-    """
-    text = str(exc)
-    what = next((v for k, v in _CVODES_FLAGS.items() if k in text), text.splitlines()[0] if text else "unknown error")
-    so = cfg.simulation
-    what = what.format(max_steps=so.max_steps, rtol=so.rtol, atol=so.atol)
-    return (
-        f"integration failed: the integrator could not follow the flight in [{t_start:.3f}, {t_end:.3f}] s ({what}); "
-        f"the state or the command grew without bound or changes too fast: check the initial state "
-        f"(scenario.r0, scenario.v0), the vehicle and the gains, or raise simulation.max_steps"
-    )
-
-
-def _event_substeps(cfg: Config, k: int) -> int:
-    """Event-grid points per output sample: pieces of at most :data:`~mss_casadi.events.EVENT_DT`."""
-    return max(1, math.ceil(cfg.scenario.thrust_error_interval / k / EVENT_DT - 1e-9))
-
-
-def _first_touchdown(F1, terrain, x, param, t0, tf, X, z_td):
-    """First touchdown on the event grid of one interval: (piece index, t, x) or None.
-
-    ``X`` holds the states at the grid times ``tf`` (x at t0 before them). Only when the
-    interval can reach ``z_td`` (its lowest point less the largest dip a piece's Hermite
-    cubic can make, 0.3 h max|v_z|) are its pieces' minima computed; a piece whose lowest
-    point reaches ``z_td`` is searched by :func:`mss_casadi.events.locate_touchdown`, later
-    pieces only if the dip was not confirmed.
-    """
-    Z = np.concatenate([[STATE.altitude(x)], STATE.altitude(X)])
-    V = np.concatenate([[STATE.vertical_speed(x)], STATE.vertical_speed(X)])
-    if Z.min() - (tf[0] - t0) * np.abs(V).max() > z_td:
-        return None
-    minima = path_minima(terrain, np.concatenate([[t0], tf]), np.column_stack([x, X]).T)
-    for j in np.nonzero(minima[:, 0] <= z_td)[0]:
-        ta, xa = (tf[j - 1], X[:, j - 1]) if j > 0 else (t0, x)
-        found = locate_touchdown(lambda L: _run_interval(F1, xa, param, ta, L)[:, -1], xa, tf[j] - ta, z_td, pieces=2)
-        if found is not None:
-            return j, ta + found[0], found[1]
-    return None
-
-
 def simulate(law: str, cfg: Config | None = None) -> SimulationResult:
     """Run one closed-loop flight of ``law`` under ``cfg`` with CVODES; returns its :class:`SimulationResult`.
 
@@ -336,7 +243,8 @@ def simulate(law: str, cfg: Config | None = None) -> SimulationResult:
     event grid of at most :data:`~mss_casadi.events.EVENT_DT` inside each output period (its own interpolant, no
     extra steps); the touchdown and the terrain clearance are taken over the path between those points
     (:mod:`mss_casadi.events`), the trajectory keeps the output grid. Same configuration (seed included), same
-    result, bit for bit.
+    result, bit for bit. Continuous guidance is integrated in one call per run (every thrust-error interval's
+    CVODES call chained in CasADi), sampled guidance one call per guidance segment.
 
     Parameters
     ----------
@@ -345,6 +253,11 @@ def simulate(law: str, cfg: Config | None = None) -> SimulationResult:
     cfg : Config or None, optional
         The configuration; None: the default ``Config()``. An invalid one, or an unknown law, raises a ConfigError.
     """
+    return _simulate(law, cfg, one_call=True)
+
+
+def _simulate(law: str, cfg: Config | None, one_call: bool) -> SimulationResult:
+    """:func:`simulate`; ``one_call=False``: the loop of one CVODES call per interval from Python (the baseline)."""
     check_law(law)
     cfg = check_config(cfg or Config())
     wall0 = time.perf_counter()
@@ -354,56 +267,20 @@ def simulate(law: str, cfg: Config | None = None) -> SimulationResult:
     n_g = grid.per_interval  # segments per thrust-error interval (1 unless the guidance period is shorter)
     sub = _event_substeps(cfg, k) if n_g == 1 else max(1, math.ceil(dt_e / n_g / EVENT_DT - 1e-9))
     n_pts = k * sub if n_g == 1 else sub  # event-grid points per segment
-    sc = cfg.scenario
     draws = thrust_error_draws(cfg, n_int)
-    amp = sc.perturbation_amplitude if sc.perturbation else 0.0
-    z_td = cfg.simulation.touchdown_altitude
-    F = _integrator(law, cfg, n_pts)
+    amp = cfg.scenario.perturbation_amplitude if cfg.scenario.perturbation else 0.0
     F1 = _integrator(law, cfg, 1)
     x, hold = (np.asarray(initial_state(law, cfg)).ravel(), np.zeros(0)) if guide is None else guide.initial_state(cfg)
-    ts, xs, ps = [0.0], [x], [np.concatenate([draws[0], [amp], hold])]
-    grid_t, grid_x = [np.zeros(1)], [x[None, :]]  # the event grid, for the path's clearance
-    status, reason = TIMEOUT, f"no touchdown before t_f = {sc.t_f} s"
-    try:
-        for j in range(grid.n_segments):
-            i, seg = divmod(j, n_g)
-            t0 = i * dt_e
-            L = min(dt_e, sc.t_f - t0)
-            if n_g > 1:  # the interval's segment seg (the last interval, shortened at t_f, split evenly)
-                t0, L = t0 + seg * (L / n_g), L / n_g
-            if guide is not None and j and j % grid.update_every == 0:  # a guidance update: the command held from here
-                hold = guide.command(j // grid.update_every, t0, x)
-            param = np.concatenate([draws[i], [amp], hold])
-            X = _run_interval(F, x, param, t0, L)
-            if not np.all(np.isfinite(X)):
-                raise RuntimeError(f"non-finite state in [{t0:.3f}, {t0 + L:.3f}] s")
-            tf = t0 + L * np.arange(1, n_pts + 1) / n_pts
-            hit = _first_touchdown(F1, cfg.terrain, x, param, t0, tf, X, z_td)
-            n_fine = tf.size if hit is None else hit[0]  # event-grid points before the touchdown piece
-            grid_t.append(tf[:n_fine])
-            grid_x.append(X[:, :n_fine].T)
-            if n_g == 1:  # output samples inside the segment
-                out = np.arange(sub - 1, n_fine, sub)
-            else:  # one sample at the end of every grid.segments_per_output-th segment
-                out = np.arange(n_pts - 1, n_fine) if (seg + 1) % grid.segments_per_output == 0 else np.arange(0)
-            ts.extend(tf[out].tolist())
-            xs.extend(X[:, out].T)
-            ps.extend([param] * out.size)
-            if hit is not None:
-                _, t_td, x_td = hit
-                ts.append(t_td)
-                xs.append(x_td)
-                ps.append(param)
-                grid_t.append(np.array([t_td]))
-                grid_x.append(x_td[None, :])
-                status, reason = LANDED, ""
-                break
-            x = X[:, -1]
-    except RuntimeError as exc:
-        status, reason = FAILED, integration_failure(exc, t0, t0 + L, cfg)
+    flight = None
+    if one_call and guide is None:
+        flight = _one_call_flight(law, cfg, F1, x, draws, amp, dt_e, n_int, n_pts, sub)
+    if flight is None:  # sampled guidance, the baseline, or a failure somewhere up to t_f: segment by segment
+        F = _integrator(law, cfg, n_pts)
+        flight = _loop_flight(law, cfg, guide, grid, F, F1, x, hold, draws, amp, dt_e, n_pts, sub)
+    ts, xs, ps, grid_t, grid_x, status, reason = flight
     minima = path_minima(cfg.terrain, np.concatenate(grid_t), np.vstack(grid_x))
     path = tuple(minima[:, 1:].min(axis=0)) if minima.size else None
-    traj = trajectory_from_states(law, cfg, np.array(ts), np.array(xs), np.array(ps))
+    traj = trajectory_from_states(law, cfg, ts, xs, ps)
     summary = summarize(law, cfg, traj, status, reason, time.perf_counter() - wall0, path_clearance=path)
     return SimulationResult(summary=summary, trajectory=traj, config=cfg)
 
