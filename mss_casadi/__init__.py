@@ -11,6 +11,7 @@ from .errors import ConfigError
 from .guidance import LAWS, guidance_function
 from .simulate import simulate
 from . import userlaws  # noqa: F401,E402  (loads the [laws] table of TOML files, user laws' specs)
+from . import mpclaw  # noqa: F401,E402  (registers lcvx-mpc, lcvx-mpc-free; cvxpy imported on first use)
 
 __all__ = ["Config", "ConfigError", "LAWS", "guidance_function", "load_config", "simulate"]
 __version__ = "0.1.0"

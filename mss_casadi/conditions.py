@@ -16,6 +16,10 @@ Two configuration sections, TOML tables of the same names:
     :data:`NAVIGATION_PRESETS` (keys given next to it win). Errors are sampled at guidance updates, so
     they need a guidance rate: ``[guidance] rate_hz`` or a controller law's own rate (checked where a
     run starts, :func:`check_navigation`).
+``[lcvx_mpc]``
+    The settings of the on-board convex guidance ``lcvx-mpc`` (:class:`LCVXMPCOptions`, read by
+    :mod:`mss_casadi.lcvx.mpc`; docs/lcvx-mpc.md). A configuration whose ``[lcvx_mpc]`` is the default
+    writes no such table, so the campaigns of the other laws keep their identity.
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .sections import Section
-from .validate import nonneg, positive
+from .validate import integer, nonneg, positive
 
 __all__ = [
     "GuidanceRate",
@@ -39,6 +43,8 @@ __all__ = [
     "guidance_period",
     "check_navigation",
     "navigation_draws",
+    "LCVXMPCOptions",
+    "MPC_SOLVERS",
 ]
 
 #: Spawn key of the navigation errors' random stream, apart from the thrust-error draws of the same seed.
@@ -246,3 +252,55 @@ def navigation_draws(navigation: Navigation, seed: int, n_updates: int) -> tuple
     bias = rng.standard_normal(6) * np.repeat([b_r, b_v], 3)
     noise = rng.standard_normal((n_updates, 6)) * np.repeat([w_r, w_v], 3)
     return bias, noise
+
+
+#: cvxpy solvers the controller accepts (second-order cone solvers; CLARABEL is the measured default).
+MPC_SOLVERS = ("CLARABEL", "ECOS", "SCS")
+
+
+@dataclass(frozen=True)
+class LCVXMPCOptions(Section):
+    """Settings of the ``lcvx-mpc`` and ``lcvx-mpc-free`` laws (``[lcvx_mpc]``)."""
+
+    replan_s: float = 1.0
+    """Re-plan period [s], > 0: the fixed-final-time problem is re-solved from the seen state this often."""
+    rate_hz: float = 10.0
+    """The controller's guidance rate [Hz] (its ``rate_hz``; ``[guidance] rate_hz`` wins when set): the
+    command is the planned thrust acceleration of the interval holding the time of the call."""
+    n_nodes: int = 30
+    """Intervals N of every plan, in [4, 400]; the horizon shrinks with N fixed, so dt = t_go / N."""
+    thrust_margin: float = 0.65
+    """Fraction of ``vehicle.t_max`` the plans may use, in (0, 1]: the rest is the closed loop's reserve."""
+    terminal_s: float = 2.0
+    """Minimum horizon [s], > 0: with t_go below it the law hands over to ZEM/ZEV (eq. classical_acc)."""
+    touchdown_speed_mps: float = 0.2
+    """Descent speed [m/s], >= 0, of the plans and the terminal law at the touchdown altitude
+    (``simulation.touchdown_altitude``)."""
+    touchdown_lead_s: float = 1.0
+    """The plans reach the touchdown altitude this long [s], >= 0, before ``scenario.t_f`` (the flight ends at t_f)."""
+    solver: str = "CLARABEL"
+    """cvxpy solver of the re-plans, one of :data:`MPC_SOLVERS` (it must be installed)."""
+    tolerance: float = 1e-6
+    """Gap and feasibility tolerance of the re-plans' solver, in (0, 1e-3]."""
+
+    _section = "lcvx_mpc"
+
+    def __post_init__(self) -> None:
+        for name in ("replan_s", "rate_hz", "terminal_s", "tolerance"):
+            object.__setattr__(self, name, positive(f"lcvx_mpc.{name}", getattr(self, name)))
+        for name in ("touchdown_speed_mps", "touchdown_lead_s"):
+            object.__setattr__(self, name, nonneg(f"lcvx_mpc.{name}", getattr(self, name)))
+        if self.tolerance > 1e-3:
+            raise ConfigError(f"lcvx_mpc.tolerance = {self.tolerance} must be in (0, 1e-3]; e.g. 1e-6")
+        object.__setattr__(self, "n_nodes", integer("lcvx_mpc.n_nodes", self.n_nodes, 4,
+                                                    "must be an integer in [4, 400]; e.g. 30"))
+        if self.n_nodes > 400:
+            raise ConfigError(f"lcvx_mpc.n_nodes = {self.n_nodes} must be an integer in [4, 400]; e.g. 30")
+        margin = positive("lcvx_mpc.thrust_margin", self.thrust_margin)
+        if margin > 1.0:
+            raise ConfigError(f"lcvx_mpc.thrust_margin = {margin} must be in (0, 1] (a fraction of vehicle.t_max); "
+                              f"e.g. 0.65")
+        object.__setattr__(self, "thrust_margin", margin)
+        if not isinstance(self.solver, str) or self.solver.upper() not in MPC_SOLVERS:
+            raise ConfigError(f"lcvx_mpc.solver = {self.solver!r} is unknown; choose one of {list(MPC_SOLVERS)}")
+        object.__setattr__(self, "solver", self.solver.upper())

@@ -28,7 +28,7 @@ from .published import (
     NOMINAL_R0,
     NOMINAL_V0,
 )
-from .conditions import GuidanceRate, Navigation, guidance_period
+from .conditions import GuidanceRate, LCVXMPCOptions, Navigation, guidance_period
 from .sections import Section as _Section
 from .validate import axis3, choice, flag, integer, nonneg, number, positive, vector
 
@@ -445,7 +445,7 @@ _SECTIONS = {
     "simulation": SimOptions,
     "touchdown": TouchdownLimits,
     "guidance": GuidanceRate,
-    "navigation": Navigation,
+    "navigation": Navigation, "lcvx_mpc": LCVXMPCOptions,  # [lcvx_mpc]: written only when not the default
 }
 
 
@@ -455,7 +455,7 @@ class Config:
 
     Parameters
     ----------
-    vehicle, planet, terrain, barrier, mss, aug_osg, scenario, simulation, touchdown, guidance, navigation
+    vehicle, planet, terrain, barrier, mss, aug_osg, scenario, simulation, touchdown, guidance, navigation, lcvx_mpc
         The sections, one per TOML table of the same name (:class:`Vehicle` ... :class:`Navigation`); defaults."""
 
     vehicle: Vehicle = field(default_factory=Vehicle)
@@ -469,6 +469,7 @@ class Config:
     touchdown: TouchdownLimits = field(default_factory=TouchdownLimits)
     guidance: GuidanceRate = field(default_factory=GuidanceRate)
     navigation: Navigation = field(default_factory=Navigation)
+    lcvx_mpc: LCVXMPCOptions = field(default_factory=LCVXMPCOptions)
 
     def __post_init__(self) -> None:
         self.barrier.check_terrain(self.terrain)
@@ -511,7 +512,7 @@ class Config:
         return replace(self, **new)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
-        return {name: getattr(self, name).to_dict() for name in _SECTIONS}
+        return {n: getattr(self, n).to_dict() for n in _SECTIONS if n != "lcvx_mpc" or self.lcvx_mpc != LCVXMPCOptions()}
 
 
 def config_from_dict(data: dict[str, Any]) -> Config:

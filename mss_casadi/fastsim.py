@@ -52,7 +52,7 @@ from .errors import ConfigError
 from .events import locate_touchdown
 from .guidance import check_law, get_law
 from .runparams import RuntimeModel
-from .sampled import Guide, HoldGrid, batch_commands, flight_guide, hold_grid
+from .sampled import Guide, HoldGrid, batch_commands, flight_guide, hold_grid, with_controller_stats
 from .stepper import NAV_SIZE, period_function, rk4_step_function, thrust_function, updating_period_function
 from .status import FAILED, LANDED, TIMEOUT
 from .validate import integer
@@ -557,7 +557,8 @@ def simulate_many(
             share = (time.perf_counter() - wall0) / len(chunk)
             for i, (t, Xs, Ts, st, rs, path, _) in zip(chunk, runs):
                 traj = Trajectory.from_states(t, Xs, {"thrust": Ts})
-                results[i] = summarize(law, cfgs[i], traj, st, rs, share, path_clearance=path)
+                summary = summarize(law, cfgs[i], traj, st, rs, share, path_clearance=path)
+                results[i] = with_controller_stats(summary, lanes[chunk.index(i)].guide)
     return results  # type: ignore[return-value]
 
 
@@ -585,5 +586,5 @@ def simulate_fast(law: str, cfg: Config | None = None, *, steps_per_period: int 
     (t, Xs, _, st, rs, path, P), = _run_batch(law, [ln], mcfg, steps_per_period)
     traj = trajectory_from_states(law, cfg, t, Xs, P[:, : P.shape[1] - ln.theta.size])  # without theta
     summary = summarize(law, cfg, traj, st, rs, time.perf_counter() - wall0, path_clearance=path)
-    return SimulationResult(summary=summary, trajectory=traj, config=cfg)
+    return SimulationResult(summary=with_controller_stats(summary, ln.guide), trajectory=traj, config=cfg)
 

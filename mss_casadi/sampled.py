@@ -15,6 +15,7 @@ with neither is a ConfigError. Navigation errors need a rate (:func:`mss_casadi.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -26,7 +27,8 @@ from .dynamics import STATE, runtime_arguments, sampled
 from .errors import ConfigError
 from .guidance import controller_command, get_law, guidance_function, make_controller
 
-__all__ = ["HoldGrid", "hold_grid", "Guide", "flight_guide", "flight_rate", "check_flight", "batch_commands"]
+__all__ = ["HoldGrid", "hold_grid", "Guide", "flight_guide", "flight_rate", "check_flight", "batch_commands",
+           "with_controller_stats"]
 
 
 @dataclass(frozen=True)
@@ -153,6 +155,11 @@ class Guide:
         if self.controller is not None:
             return controller_command(self.controller, self.law, t, r, v, float(x[STATE.m]))
         return np.asarray(self.fn(t, r, v, x[STATE.m], *self.theta)[0], dtype=float).ravel()
+
+    def controller_stats(self) -> dict | None:
+        """The controller's per-run record, its ``stats()`` (a dict; e.g. lcvx-mpc's re-plans), None without one."""
+        fn = getattr(self.controller, "stats", None)
+        return dict(fn()) if callable(fn) else None
 
     def initial_state(self, cfg: Config) -> tuple[np.ndarray, np.ndarray]:
         """(x(0), a_hold of update 0): the scenario's state with the lag state at the first held command.
@@ -287,3 +294,23 @@ def batch_commands(guides: list[Guide], u: int, t: float, X: np.ndarray) -> np.n
     mapped = g0.maps.get(len(guides)) or g0.maps.setdefault(len(guides), g0.fn.map(len(guides)))
     theta = [np.column_stack([g.theta[0] for g in guides])] if g0.theta else []
     return np.asarray(mapped(t, R, V, X[STATE.m][None, :], *theta)[0], dtype=float)
+
+def with_controller_stats(summary, guide: Guide | None):
+    """``summary`` with ``controller_stats`` from the flight's controller (:meth:`Guide.controller_stats`).
+
+    A controller object may have a ``stats()`` method returning a dict of JSON-safe values (its per-run
+    record); the summary of its flight carries it. Other flights' summaries are returned unchanged.
+
+    Parameters
+    ----------
+    summary : Summary
+        The flight's summary (:class:`mss_casadi.simulate.Summary`).
+    guide : Guide or None
+        The flight's guidance computer (None: continuous guidance).
+
+    Returns
+    -------
+    Summary
+    """
+    stats = guide.controller_stats() if guide is not None else None
+    return summary if stats is None else dataclasses.replace(summary, controller_stats=stats)

@@ -25,7 +25,7 @@ from .dynamics import STATE, closed_loop_functions, initial_state
 from .errors import ConfigError
 from .events import EVENT_DT, locate_touchdown, path_minima
 from .guidance import check_law
-from .sampled import flight_guide, hold_grid
+from .sampled import flight_guide, hold_grid, with_controller_stats
 from .status import FAILED, LANDED, TIMEOUT, classify_flight
 
 __all__ = [
@@ -68,6 +68,9 @@ class Summary:
         a_p != 0 (``scenario.perturbation``).
     wall_time_s : float
         Wall time of the run [s] (NaN if not measured).
+    controller_stats : dict or None
+        A controller law's per-run record, its ``stats()`` (lcvx-mpc: re-plans, fallbacks, solve times); None for
+        the others (:func:`mss_casadi.sampled.with_controller_stats`).
     """
 
     law: str
@@ -98,6 +101,7 @@ class Summary:
     seed: int
     perturbation: bool
     wall_time_s: float = float("nan")
+    controller_stats: dict | None = None
 
     @property
     def dx_m(self) -> float:
@@ -282,6 +286,7 @@ def _simulate(law: str, cfg: Config | None, one_call: bool) -> SimulationResult:
     path = tuple(minima[:, 1:].min(axis=0)) if minima.size else None
     traj = trajectory_from_states(law, cfg, ts, xs, ps)
     summary = summarize(law, cfg, traj, status, reason, time.perf_counter() - wall0, path_clearance=path)
+    summary = with_controller_stats(summary, guide)
     return SimulationResult(summary=summary, trajectory=traj, config=cfg)
 
 

@@ -28,7 +28,7 @@ LAYERS = [
      "values; the frozen configuration sections (plain data, loadable from TOML).",
      ["published", "status", "validate", "errors", "sections", "conditions", "config"]),
     ("model", "Model", "Terrain, barrier polynomials, divert term; the law registry and the laws' CasADi "
-     "terms; user laws; the lander model and the named state.", ["barriers", "guidance", "userlaws", "runparams", "dynamics"]),
+     "terms; user laws; the lander model and the named state.", ["barriers", "guidance", "userlaws", "mpclaw", "runparams", "dynamics"]),
     ("simulation", "Simulation", "The CVODES closed loop, sampled guidance, events between samples, the "
      "compiled campaign integrator, Definition 1 and event times.",
      ["simulate", "cvodes", "sampled", "events", "fastsim", "stepper", "compiled", "analysis"]),

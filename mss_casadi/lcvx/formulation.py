@@ -171,7 +171,11 @@ class LCVXProblem:
         s = cp.Variable(n, name="sigma")
         self.r, self.v, self.q, self.u, self.s = r, v, q, u, s
         acc = u + np.tile(np.array(self.planet.gravity) / ACC_SCALE, (n, 1))
-        cons = [r[0] == self.p_r0, v[0] == self.p_v0, q[0] == self.p_q0, r[n] == 0, v[n] == 0]
+        # final state: at rest at the site (0), unless lcvx.mpc sets another (a soft touchdown, G-FOLD's fallback)
+        self.p_rf = cp.Parameter(3, name="r_f", value=np.zeros(3))
+        self.p_vf = cp.Parameter(3, name="v_f", value=np.zeros(3))
+        self.target_constraint = r[n] == self.p_rf
+        cons = [r[0] == self.p_r0, v[0] == self.p_v0, q[0] == self.p_q0, self.target_constraint, v[n] == self.p_vf]
         cons += zoh_constraints(r, v, acc, self.p_dt, self.p_h2)  # exact zero-order hold of u, sigma (AP07 (34))
         cons += [
             q[1:] == q[:-1] - self.p_adt * s,

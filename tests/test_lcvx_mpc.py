@@ -1,0 +1,126 @@
+"""lcvx-mpc (issue 13 part 1): the convex reference re-solved in the loop as a discrete-time controller law.
+
+Expected values: 341.683 kg is the open-loop optimum of the nominal case at t_f = 100 s (N = 100, full T_max,
+docs/reference-and-gap.md; tests/test_lcvx.py checks it independently); the other comparisons are between the
+controller and an independently built LCVXProblem, or between the closed loop and its own first plan.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from mss_casadi import simulate
+from mss_casadi.config import Config, config_to_toml, load_config
+from mss_casadi.errors import ConfigError
+from mss_casadi.guidance import get_law, law_names, make_controller
+from mss_casadi.lcvx import LCVXProblem
+
+R0, V0 = Config().scenario.r0, Config().scenario.v0
+
+#: The reference's own problem as MPC settings: land at rest at the site at t_f, N = 100, full thrust.
+REFERENCE_SETTINGS = dict(n_nodes=100, thrust_margin=1.0, touchdown_speed_mps=0.0, touchdown_lead_s=0.0)
+
+
+def _reference_cfg(**scenario) -> Config:
+    return Config().with_(simulation={"touchdown_altitude": 0.0}, lcvx_mpc=REFERENCE_SETTINGS, scenario=scenario)
+
+
+def test_laws_are_registered_controllers_but_not_defaults():
+    from mss_casadi.guidance import LAWS
+
+    for name in ("lcvx-mpc", "lcvx-mpc-free"):
+        assert name in law_names() and name not in LAWS
+        assert get_law(name).controller is not None
+
+
+def test_plan_at_t0_is_the_open_loop_optimum():
+    ctl = make_controller("lcvx-mpc", _reference_cfg())
+    a0 = ctl(0.0, R0, V0, 1905.0)
+    assert abs(ctl.plan.fuel_kg - 341.683) < 0.01, ctl.plan.fuel_kg
+    ref = LCVXProblem(n_nodes=100).solve(R0, V0, 1905.0, 100.0, verify=False)
+    np.testing.assert_allclose(ctl.plan.u, ref.thrust / ref.m[:-1, None], atol=1e-4)
+    np.testing.assert_allclose(a0, ref.thrust[0] / ref.m[0], atol=1e-4)
+
+
+def test_plan_at_t0_with_the_default_settings_is_the_optimum_of_the_same_problem():
+    """Default margin 0.65 T_max, N = 40, the soft touchdown target: an LCVXProblem built here agrees."""
+    cfg = Config()
+    o = cfg.lcvx_mpc
+    ctl = make_controller("lcvx-mpc", cfg)
+    ctl(0.0, R0, V0, 1905.0)
+    prob = LCVXProblem(n_nodes=o.n_nodes, rho2=o.thrust_margin * cfg.vehicle.t_max)
+    prob.p_rf.value = np.array([0.0, 0.0, cfg.simulation.touchdown_altitude]) / 1000.0
+    prob.p_vf.value = np.array([0.0, 0.0, -o.touchdown_speed_mps]) / 100.0
+    ref = prob.solve(R0, V0, 1905.0, 100.0 - o.touchdown_lead_s, verify=False)
+    assert abs(ctl.plan.fuel_kg - ref.fuel_used_kg) < 0.01
+    assert ref.fuel_used_kg < 341.683 * 1.02  # the margin's price on the open-loop fuel is below 2 %
+
+
+def test_closed_loop_without_disturbance_follows_the_open_loop_optimum():
+    """Thrust error off, a_p = 0 (lag on): the closed loop's fuel is within 0.5 % of its plan at t = 0."""
+    cfg = Config().with_(scenario={"thrust_error": False})
+    ctl = make_controller("lcvx-mpc", cfg)
+    ctl(0.0, R0, V0, 1905.0)
+    planned = ctl.plan.fuel_kg
+    s = simulate("lcvx-mpc", cfg).summary
+    assert s.status == "landed", s.reason
+    assert abs(s.fuel_used_kg / planned - 1.0) < 0.005, (s.fuel_used_kg, planned)
+    assert math.hypot(*s.final_velocity_mps) < 0.5
+    st = s.controller_stats
+    assert st["replans"] >= 90 and st["replan_failures"] == 0 and st["kept_plan"] == 0
+    assert math.isfinite(st["solve_ms_median"]) and st["solve_ms_p99"] >= st["solve_ms_median"]
+
+
+def test_forced_infeasible_replan_keeps_the_last_plan_and_is_recorded():
+    cfg = Config()
+    ctl = make_controller("lcvx-mpc", cfg)
+    ctl(0.0, R0, V0, 1905.0)
+    plan = ctl.plan
+    # 1 s later, 100 m up, falling at 300 m/s: no thrust stops it, no landing point is reachable
+    a = ctl(1.0, (0.0, 0.0, 100.0), (0.0, 0.0, -300.0), 1900.0)
+    assert ctl.plan is plan
+    np.testing.assert_allclose(a, plan.command(1.0))
+    st = ctl.stats()
+    assert st["replans"] == 1 and st["replan_failures"] == 1 and st["kept_plan"] == 1
+    assert st["gfold_fallbacks"] == 0
+
+
+def test_unreachable_site_flies_the_gfold_minimum_landing_error_plan():
+    """300 m from the site with 4 s to go (at most ~60 m of divert), the pad (||(x, y)||_inf <= 600 m) around
+    it: G-FOLD's fallback lands on the pad, as close to the site as it can."""
+    cfg = Config()
+    ctl = make_controller("lcvx-mpc", cfg)
+    ctl(0.0, R0, V0, 1905.0)
+    ctl(95.0, (300.0, 0.0, 30.0), (0.0, 0.0, -10.0), 1600.0)
+    st = ctl.stats()
+    assert st["replan_failures"] == 1 and st["gfold_fallbacks"] == 1, st
+    assert ctl.plan.kind == "gfold"
+    x_land = ctl.plan.target
+    assert 200.0 < x_land[0] < 300.0 and abs(x_land[1]) < 1.0, x_land  # on the pad, short of the site
+
+
+def test_terminal_phase_hands_over_to_zem_zev():
+    cfg = Config()
+    ctl = make_controller("lcvx-mpc", cfg)
+    ctl(0.0, R0, V0, 1905.0)
+    t_go_plan = 100.0 - cfg.lcvx_mpc.touchdown_lead_s
+    a = ctl(t_go_plan - 0.5 * cfg.lcvx_mpc.terminal_s, (1.0, 0.0, 10.0), (0.0, 0.0, -5.0), 1570.0)
+    assert np.all(np.isfinite(a)) and ctl.stats()["handover_s"] == pytest.approx(t_go_plan - 1.0)
+
+
+def test_lcvx_mpc_section_round_trips_and_is_absent_at_its_default(tmp_path):
+    assert "[lcvx_mpc]" not in config_to_toml(Config())  # the other laws' campaign ids are unchanged
+    cfg = Config().with_(lcvx_mpc={"replan_s": 0.5, "thrust_margin": 0.7})
+    text = config_to_toml(cfg)
+    assert "[lcvx_mpc]" in text
+    (tmp_path / "c.toml").write_text(text)
+    assert load_config(tmp_path / "c.toml") == cfg
+
+
+@pytest.mark.parametrize("key, value", [("replan_s", 0.0), ("thrust_margin", 1.2), ("thrust_margin", 0.0),
+                                        ("n_nodes", 3), ("n_nodes", 401), ("solver", "OSQP"), ("terminal_s", -1.0),
+                                        ("tolerance", 0.1), ("touchdown_speed_mps", -0.1)])
+def test_bad_lcvx_mpc_settings_are_config_errors(key, value):
+    with pytest.raises(ConfigError, match=f"lcvx_mpc.{key}"):
+        Config().with_(lcvx_mpc={key: value})
