@@ -138,8 +138,8 @@ def _flight_function(law: str, cfg: Config, n_pts: int, n_int: int) -> ca.Functi
     over the grid). Each interval is the loop's CVODES call (:func:`_integrator`, restarted at the interval's
     start), chained by CasADi's ``mapaccum`` in its C++ core: the same arithmetic as one call per interval from
     Python, bit for bit. (The integrator's own piecewise-constant input ``u`` does not restart CVODES where ``u``
-    jumps in CasADi 3.8 unless the DAE has events, so it steps across the jumps with the old history: tolerance-level
-    differences, CV_ERR_FAILURE on some flights, and with a dummy event it is slower than the loop.)
+    jumps in CasADi 3.8 unless the DAE has events, so it steps across the jumps with the old history and fails on the
+    nominal MSS-OTALG flight; with a dummy event it restarts, differs by up to 5e-8 and is slower than the loop.)
     """
     F = _integrator(law, cfg, n_pts)
     x, p = ca.MX.sym("x", STATE.size), ca.MX.sym("p", F.sparsity_in("p").size1())
