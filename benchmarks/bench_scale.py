@@ -144,14 +144,16 @@ def store_throughput(out: Path, rows: int, chunk: int) -> dict:
         for p in (path, path.with_name(path.name + "-wal"), path.with_name(path.name + "-shm")):
             p.unlink(missing_ok=True)
         ccfg = CampaignConfig(n=rows)
+        dt = 0.0  # the store's calls only, not the making of the synthetic rows
         with RunStore(path, ccfg) as st:
-            t0 = time.perf_counter()
             for start in range(0, rows, batch):
                 keys = [("mss-otalg", "zero", i) for i in range(start, min(rows, start + batch))]
+                made = [_row(st.campaign_id, *k) for k in keys]
+                t0 = time.perf_counter()
                 if mode == "campaign":
                     st.claim(keys)
-                st.add_rows([_row(st.campaign_id, *k) for k in keys])
-            dt = time.perf_counter() - t0
+                st.add_rows(made)
+                dt += time.perf_counter() - t0
         res[f"store_rows_per_s_{mode}"] = rows / dt
         print(f"store, {rows} rows, {mode} ({batch} rows per commit{', claimed first' if mode == 'campaign' else ''}): "
               f"{rows / dt:,.0f} rows/s")  # fmt: skip

@@ -18,6 +18,7 @@ here, the grid points of :mod:`mss_casadi.sweep`).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -209,7 +210,7 @@ class CampaignConfig:
             **({"user_laws": identity_sources(self.law_sources)} if self.law_sources else {}),
         }
 
-    @property
+    @functools.cached_property  # a campaign is frozen: hashed once, not once per run (tasks carry it to workers)
     def campaign_id(self) -> str:
         """Hash of :meth:`identity`: rows of one campaign id are interchangeable."""
         text = json.dumps(self.identity(), sort_keys=True)

@@ -160,3 +160,19 @@ def test_tasks_are_made_as_the_executor_takes_them(monkeypatch):
     drawn.clear()
     run_campaign(CCFG.with_(laws=("mss-otalg",), cases=("zero",)), None, workers=0, chunk=2, progress=False)
     assert seen[0] == (1, 2)  # the first task stored when one task was made and two states drawn
+
+
+def test_campaign_id_is_hashed_once_per_campaign_not_per_run(monkeypatch):
+    """The id (a hash of the whole configuration's TOML) was recomputed for every run of every state."""
+    calls = []
+    real = CampaignConfig.identity
+
+    def counted(self):
+        calls.append(1)
+        return real(self)
+
+    monkeypatch.setattr(CampaignConfig, "identity", counted)
+    ccfg = CCFG.with_(laws=SUBSET)
+    res = run_campaign(ccfg, None, workers=0, chunk=2, progress=False)
+    assert res.executed == N * len(SUBSET) * 2
+    assert len(calls) <= 3  # the id once, the store's identity once (67 calls before: per state, law and case, per task)
