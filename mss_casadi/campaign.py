@@ -277,7 +277,7 @@ def run_chunk(task: Task) -> list[dict]:
     """
     ccfg, law, case = task.ccfg, task.law, task.case
     ensure_laws((law,), ccfg.law_sources)  # a worker process re-loads a user law from its source
-    cfgs = [run_config(ccfg, st, case) for st in task.states]
+    cfgs = [run_config(ccfg, st, case, law) for st in task.states]  # law: resolves t_f = "auto"
     if ccfg.integrator == "fast":
         try:
             summaries = simulate_many(law, cfgs, steps_per_period=ccfg.steps_per_period, batch=len(cfgs))

@@ -30,7 +30,7 @@ from .published import (
 )
 from .conditions import GuidanceRate, LCVXMPCOptions, Navigation, guidance_period
 from .sections import Section as _Section
-from .validate import axis3, choice, flag, integer, nonneg, number, positive, vector
+from .validate import axis3, choice, final_time, flag, integer, nonneg, number, positive, vector
 
 __all__ = [
     "Vehicle",
@@ -330,8 +330,8 @@ class Scenario(_Section):
     """Initial position [m] (ENU, landing site at the origin); ||r0|| <= :data:`MAX_DISTANCE_M`."""
     v0: tuple[float, float, float] = NOMINAL_V0
     """Initial velocity [m/s]; ||v0|| <= :data:`MAX_SPEED_MPS`."""
-    t_f: float = 100.0
-    """Fixed final time [s]."""
+    t_f: float | str = 100.0
+    """Final time [s] > 0, or "auto": chosen per initial state and law (:mod:`mss_casadi.autotf`)."""
     perturbation: bool = False
     """Atmospheric perturbation a_p = amp * a_c * sin(omega t) on (Sec. 5.3.2)."""
     perturbation_amplitude: float = 0.3
@@ -360,7 +360,7 @@ class Scenario(_Section):
                    "start the powered descent within 100 km of the landing site, e.g. r0 = [-3000, 0, 2500]")  # fmt: skip
         _plausible("||scenario.v0||", math.hypot(*self.v0), (0.0, MAX_SPEED_MPS), "m/s",
                    "give a powered-descent velocity, e.g. v0 = [100, 0, -80]")  # fmt: skip
-        object.__setattr__(self, "t_f", positive("scenario.t_f", self.t_f))
+        object.__setattr__(self, "t_f", final_time("scenario.t_f", self.t_f))
         for n in ("perturbation", "thrust_error"):
             flag(f"scenario.{n}", getattr(self, n))
         object.__setattr__(

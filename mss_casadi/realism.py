@@ -451,7 +451,7 @@ def command_variation(ccfg: CampaignConfig, law: str, states: Sequence) -> float
 
     out = []
     for st in states:
-        cfg = run_config(ccfg, st, "perturbed").with_(scenario={"thrust_error": False})
+        cfg = run_config(ccfg, st, "perturbed", law).with_(scenario={"thrust_error": False})
         try:
             out.append(_thrust_variation(simulate_fast(law, cfg, steps_per_period=ccfg.steps_per_period).trajectory))
         except Exception:  # a run that cannot be integrated has no chatter figure; its outcome is in the store

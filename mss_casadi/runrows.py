@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .autotf import resolve_tf
 from .config import Config
 from .sampling import InitialState
 from .simulate import Summary
@@ -40,7 +41,7 @@ def run_seed(campaign_seed: int, index: int) -> int:
     return int(state >> np.uint64(1))  # 63 bits: fits SQLite's signed integers
 
 
-def run_config(ccfg: CampaignConfig, state: InitialState, case: str) -> Config:
+def run_config(ccfg: CampaignConfig, state: InitialState, case: str, law: str | None = None) -> Config:
     """Configuration of one run: the campaign's base with this state, case and seed.
 
     Parameters
@@ -51,12 +52,15 @@ def run_config(ccfg: CampaignConfig, state: InitialState, case: str) -> Config:
         The run's initial state.
     case : str
         "zero" (a_p = 0) or "perturbed" (a_p != 0).
+    law : str or None, optional
+        The run's law: a base ``t_f = "auto"`` becomes this law's final time from this state
+        (:func:`mss_casadi.autotf.resolve_tf`, the same for both cases); None keeps ``"auto"``.
 
     Returns
     -------
     Config
     """
-    return ccfg.base.with_(
+    cfg = ccfg.base.with_(
         scenario={
             "r0": state.r0,
             "v0": state.v0,
@@ -64,6 +68,7 @@ def run_config(ccfg: CampaignConfig, state: InitialState, case: str) -> Config:
             "perturbation": case == "perturbed",
         }
     )
+    return cfg if law is None else resolve_tf(law, cfg)
 
 
 # ------------------------------------------------------------------ rows
@@ -118,6 +123,7 @@ def summary_row(ccfg: CampaignConfig, law: str, case: str, state: InitialState, 
         "min_thrust_n": s.min_thrust_n,
         "max_thrust_tilt_deg": s.max_thrust_tilt_deg,
         "wall_time_s": s.wall_time_s,
+        "t_f_s": s.t_f_s,
     }
 
 
@@ -158,4 +164,5 @@ def failed_row(ccfg: CampaignConfig, law: str, case: str, state: InitialState, r
         "min_thrust_n": _NAN,
         "max_thrust_tilt_deg": _NAN,
         "wall_time_s": wall,
+        "t_f_s": _NAN,
     }

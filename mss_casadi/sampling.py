@@ -41,10 +41,10 @@ import casadi as ca
 import numpy as np
 
 from .barriers import terrain_model
-from .config import Barrier, Config, Terrain
+from .config import Barrier, Config, Scenario, Terrain
 from .dynamics import STATE
 from .errors import ConfigError
-from .validate import integer
+from .validate import AUTO_TF, integer
 
 __all__ = [
     "TABLE1_MEAN",
@@ -187,13 +187,14 @@ def rejection_reasons(cfg: Config, x: np.ndarray) -> list[str]:
     a_max = cfg.vehicle.t_max / cfg.vehicle.m0
     f = _exclusion_function(cfg.terrain, cfg.barrier, k)
     clearance, t_min, disc = (np.asarray(o).ravel() for o in f(x[:, STATE.r].T, x[:, STATE.v][:, 2], a_max, cfg.planet.g))
+    t_f = cfg.scenario.t_f if cfg.scenario.t_f != AUTO_TF else Scenario.t_f  # "auto": the paper's sample (100 s)
     reasons = []
     for i in range(k):
         if x[i, 2] <= cfg.simulation.touchdown_altitude:
             reasons.append("below_ground")
         elif clearance[i] <= 0:
             reasons.append("inside_terrain")
-        elif a_max <= cfg.planet.g or t_min[i] >= cfg.scenario.t_f:
+        elif a_max <= cfg.planet.g or t_min[i] >= t_f:
             reasons.append("t_f_min")
         elif disc[i] >= 0:
             reasons.append("cannot_brake")

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .autotf import resolve_tf
 from .barriers import check_config, terrain_model
 from .config import Config
 from .cvodes import _event_substeps, _integrator, _loop_flight, _one_call_flight, integration_failure
@@ -68,6 +69,8 @@ class Summary:
         a_p != 0 (``scenario.perturbation``).
     wall_time_s : float
         Wall time of the run [s] (NaN if not measured).
+    t_f_s : float
+        The final time flown [s] (the choice of :mod:`mss_casadi.autotf` for ``t_f = "auto"``).
     controller_stats : dict or None
         A controller law's per-run record, its ``stats()`` (lcvx-mpc: re-plans, fallbacks, solve times); None for
         the others (:func:`mss_casadi.sampled.with_controller_stats`).
@@ -101,6 +104,7 @@ class Summary:
     seed: int
     perturbation: bool
     wall_time_s: float = float("nan")
+    t_f_s: float = float("nan")
     controller_stats: dict | None = None
 
     @property
@@ -263,7 +267,7 @@ def simulate(law: str, cfg: Config | None = None) -> SimulationResult:
 def _simulate(law: str, cfg: Config | None, one_call: bool) -> SimulationResult:
     """:func:`simulate`; ``one_call=False``: the loop of one CVODES call per interval from Python (the baseline)."""
     check_law(law)
-    cfg = check_config(cfg or Config())
+    cfg = check_config(resolve_tf(law, cfg or Config()))  # t_f = "auto": chosen for this law and state
     wall0 = time.perf_counter()
     dt_e, n_int, k = interval_layout(cfg)
     guide = flight_guide(law, cfg, n_int, k)  # None: continuous guidance (the paper's model)
@@ -391,6 +395,7 @@ def summarize(
         seed=cfg.scenario.seed,
         perturbation=cfg.scenario.perturbation,
         wall_time_s=float(wall),
+        t_f_s=float(cfg.scenario.t_f),
     )
     outcome, why = classify_flight(
         status, reason, terrain_violated=s.terrain_violated, min_terrain_clearance_m=s.min_terrain_clearance_m,

@@ -55,7 +55,7 @@ from .errors import ConfigError
 
 __all__ = ["RunStore", "RUN_COLUMNS", "REJECTION_COLUMNS", "ROW_KEYS", "SCHEMA_VERSION", "MULTI_OWNER"]
 
-SCHEMA_VERSION = 2  # 2: min_thrust_n, max_thrust_tilt_deg (thrust limits, issue 12)
+SCHEMA_VERSION = 3  # 2: min_thrust_n, max_thrust_tilt_deg (thrust limits, issue 12); 3: t_f_s (t_f = "auto")
 #: Owner tag in the ``meta`` table of a file of several campaigns (``RunStore(..., multi=True)``).
 MULTI_OWNER = "sweep"
 #: Seconds after which a claim of a process on another host counts as void (one host is the rule).
@@ -69,7 +69,7 @@ RUN_COLUMNS = (
     ("fuel_used_kg", _R), ("touchdown_time_s", _R), ("xf", _R), ("yf", _R), ("zf", _R), ("vxf", _R), ("vyf", _R),
     ("vzf", _R), ("miss_distance_m", _R), ("horizontal_miss_m", _R), ("min_terrain_clearance_m", _R),
     ("min_step_clearance_m", _R), ("terrain_violated", _I), ("peak_thrust_n", _R), ("min_thrust_n", _R),
-    ("max_thrust_tilt_deg", _R), ("wall_time_s", _R),
+    ("max_thrust_tilt_deg", _R), ("wall_time_s", _R), ("t_f_s", _R),
 )  # fmt: skip
 #: (column, SQL type) of the rejected_draws table, in order.
 REJECTION_COLUMNS = (
@@ -83,7 +83,7 @@ ROW_KEYS = (
     "campaign_id", "law", "case", "idx", "seed", "r0", "v0", "status", "reason", "fuel_used_kg",
     "touchdown_time_s", "final_position_m", "final_velocity_mps", "miss_distance_m", "horizontal_miss_m",
     "min_terrain_clearance_m", "min_step_clearance_m", "terrain_violated", "peak_thrust_n", "min_thrust_n",
-    "max_thrust_tilt_deg", "wall_time_s",
+    "max_thrust_tilt_deg", "wall_time_s", "t_f_s",
 )  # fmt: skip
 _SCALARS = (
     "fuel_used_kg",
@@ -96,11 +96,12 @@ _SCALARS = (
     "min_thrust_n",
     "max_thrust_tilt_deg",
     "wall_time_s",
+    "t_f_s",
 )
 _SQLITE_HEADER = b"SQLite format 3\x00"
 #: Tables other parts of mss-casadi keep in a store file (:class:`mss_casadi.gap.references.ReferenceCache`);
 #: a file of these alone is made a store when opened.
-COMPANION_TABLES = frozenset({"gap_references"})
+COMPANION_TABLES = frozenset({"gap_references", "gap_references_meta"})
 _MOVE_AWAY = "move it away and run again to start a new store there, or give another --store"
 
 
@@ -125,8 +126,8 @@ def _flatten(row: dict) -> tuple:
         "vxf": vf[0], "vyf": vf[1], "vzf": vf[2],
         "terrain_violated": int(bool(row["terrain_violated"])),
     }  # fmt: skip
-    for k in _SCALARS:
-        flat[k] = float(row[k])
+    for k in _SCALARS:  # a row without the final time flown (t_f_s, schema 3) stores NULL
+        flat[k] = float(row[k] if k != "t_f_s" else row.get(k, math.nan))
     return tuple(flat[c] for c in _NAMES)
 
 

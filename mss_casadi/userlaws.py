@@ -43,6 +43,7 @@ from . import config as _config
 from .config import Config
 from .errors import ConfigError
 from .guidance import LAWS, Law, get_law, guidance_function, law_names, register_law
+from .validate import AUTO_TF
 
 __all__ = [
     "ENTRY_POINT_GROUP",
@@ -417,8 +418,8 @@ def check_laws(names: Sequence[str], cfg: Config) -> None:
             continue
         where = f"guidance law {n!r} ({law.source or 'registered in Python'})"
         sc = cfg.scenario
-        try:
-            a = guidance_function(n, cfg)(0.0, ca.DM(sc.r0), ca.DM(sc.v0), cfg.vehicle.m0)[0]
+        try:  # t_f = "auto" is chosen per run: the form is checked at the paper's 100 s
+            a = guidance_function(n, cfg if sc.t_f != AUTO_TF else cfg.with_(scenario={"t_f": 100.0}))(0.0, ca.DM(sc.r0), ca.DM(sc.v0), cfg.vehicle.m0)[0]
         except ConfigError:
             raise
         except Exception as exc:  # CasADi or the user's code

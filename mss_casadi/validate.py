@@ -16,7 +16,11 @@ import numpy as np
 
 from .errors import ConfigError
 
-__all__ = ["number", "positive", "nonneg", "integer", "flag", "choice", "vector", "axis3", "is_real"]
+__all__ = ["number", "positive", "nonneg", "integer", "flag", "choice", "vector", "axis3", "is_real", "final_time",
+           "AUTO_TF"]
+
+#: The value of ``[scenario] t_f`` (and ``--tf``) that asks for the final time rule of :mod:`mss_casadi.autotf`.
+AUTO_TF = "auto"
 
 
 def is_real(value: Any) -> bool:
@@ -90,6 +94,35 @@ def positive(name: str, value: Any) -> float:
     if x <= 0:
         raise ConfigError(f"{name} = {value!r} must be > 0; give a positive value")
     return x
+
+
+def final_time(name: str, value: Any) -> float | str:
+    """A final time: a finite number > 0 [s], or ``"auto"`` (:data:`AUTO_TF`, the rule of :mod:`mss_casadi.autotf`).
+
+    Parameters
+    ----------
+    name : str
+        Dotted name of the value for the message (``"scenario.t_f"``).
+    value : Any
+        The user-supplied value.
+
+    Returns
+    -------
+    float or str
+        The value as ``float``, or ``"auto"``.
+
+    Raises
+    ------
+    ConfigError
+        If ``value`` is neither ``"auto"`` nor a finite number > 0.
+    """
+    if isinstance(value, str) and value.strip().lower() == AUTO_TF:
+        return AUTO_TF
+    if is_real(value) and value > 0:
+        return float(value)
+    raise ConfigError(f"{name} = {value!r} is not a final time; give a number of seconds > 0 (the paper: 100) or "
+                      f'"{AUTO_TF}" (chosen per initial state and law, docs/reference-and-gap.md), e.g. t_f = 100 '
+                      f'or t_f = "{AUTO_TF}"')
 
 
 def nonneg(name: str, value: Any) -> float:

@@ -42,6 +42,7 @@ def _row(idx, law="ogl", case="zero"):
         "final_velocity_mps": [0.01, 0.02, -0.7], "miss_distance_m": 0.05, "horizontal_miss_m": 2e-3,
         "min_terrain_clearance_m": 0.05, "min_step_clearance_m": math.inf, "terrain_violated": False,
         "peak_thrust_n": 31000.0, "min_thrust_n": 5200.0, "max_thrust_tilt_deg": 37.5, "wall_time_s": 0.01,
+        "t_f_s": 100.0,
     }  # fmt: skip
 
 

@@ -35,6 +35,7 @@ def _row(idx, law="ogl", case="zero", status="landed", **over):
         "min_thrust_n": 5200.0,
         "max_thrust_tilt_deg": 37.5,
         "wall_time_s": 0.01,
+        "t_f_s": 47.25,
     }
     row.update(over)
     return row

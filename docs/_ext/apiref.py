@@ -31,12 +31,12 @@ LAYERS = [
      "terms; user laws; the lander model and the named state.", ["barriers", "guidance", "userlaws", "mpclaw", "runparams", "dynamics"]),
     ("simulation", "Simulation", "The CVODES closed loop, sampled guidance, events between samples, the "
      "compiled campaign integrator, Definition 1 and event times.",
-     ["simulate", "cvodes", "sampled", "events", "fastsim", "stepper", "compiled", "analysis"]),
+     ["simulate", "cvodes", "sampled", "events", "fastsim", "stepper", "batchgrid", "compiled", "analysis"]),
     ("campaigns", "Campaigns", "Serial, process-pool and Dask execution; Table 1 states; campaigns, tasks "
      "and seeds; the SQLite store; statistics and the t-test (also by SQL from the store).",
      ["executor", "sampling", "campaign", "runrows", "store", "stats", "storestats"]),
-    ("reference", "Reference", "The lossless-convexification fuel optimum and the fuel-optimality gap.",
-     ["lcvx", "gap"]),
+    ("reference", "Reference", "The lossless-convexification fuel optimum, the fuel-optimality gap and the "
+     "choice of t_f from the initial state (t_f = \"auto\").", ["lcvx", "autotf", "tfcurves", "gap"]),
     ("analyses", "Analyses", "The computations behind each study; the symbolic checks.",
      ["nominal", "compare", "sweep", "pareto", "realism", "checks"]),
     ("studies", "Studies", "One module per study with the same three entry points (run, write, report); "

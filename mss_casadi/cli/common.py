@@ -13,9 +13,11 @@ from ..conditions import NAVIGATION_PRESETS, navigation_preset
 from ..config import Config, load_config
 from ..errors import ConfigError
 from ..outputs import DEFAULT_OUT, jsonable, output_dir
+from ..validate import AUTO_TF, final_time
 
 __all__ = ["add_scenario_args", "config_from_args", "print_json", "out_dir", "jsonable", "count", "real",
-           "add_workers_option", "check_options", "OUT_HELP", "add_vehicle_args", "with_vehicle_args", "add_flight_args", "with_flight_args"]
+           "add_workers_option", "check_options", "OUT_HELP", "add_vehicle_args", "with_vehicle_args", "add_flight_args", "with_flight_args",
+           "add_tf_option", "with_tf_arg"]
 
 #: Help text of every command's ``--out``.
 OUT_HELP = f"output folder (default {DEFAULT_OUT}/; figures/ holds the committed full run: --out figures)"
@@ -187,6 +189,52 @@ def with_vehicle_args(cfg: Config, args: argparse.Namespace) -> Config:
     return cfg.with_(vehicle=limits) if limits else cfg
 
 
+def _final_time(text: str):
+    """``--tf``'s value: a positive number of seconds or ``auto`` (:func:`mss_casadi.validate.final_time`)."""
+    try:
+        return final_time("--tf", text if text.strip().lower() == AUTO_TF else float(text))
+    except (ValueError, ConfigError):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a final time; give a number of seconds > 0 or {AUTO_TF} "
+                                         f"(chosen per initial state and law), e.g. --tf 100 or --tf {AUTO_TF}") from None
+
+
+_final_time.__name__ = "final time"
+
+
+def add_tf_option(p: argparse.ArgumentParser, help: str | None = None) -> None:
+    """Add --tf: the final time [s] or ``auto`` (``[scenario] t_f``; :mod:`mss_casadi.autotf`).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    help : str or None, optional
+        The option's help text (default: the final time of every run).
+    """
+    p.add_argument("--tf", type=_final_time, metavar="SECONDS|auto",
+                   help=help or "final time [s], or auto: chosen per initial state and law by flying the law's closed "
+                                "loop (docs/reference-and-gap.md; [scenario] t_f; default: the configuration's, 100 s)")
+
+
+def with_tf_arg(cfg: Config, args: argparse.Namespace) -> Config:
+    """``cfg`` with ``--tf`` applied (if given).
+
+    Parameters
+    ----------
+    cfg : Config
+        The configuration to override.
+    args : argparse.Namespace
+        The parsed arguments.
+
+    Returns
+    -------
+    Config
+        ``cfg`` itself without ``--tf``, else a copy with ``[scenario] t_f`` set.
+    """
+    tf = getattr(args, "tf", None)
+    return cfg if tf is None else cfg.with_(scenario={"t_f": tf})
+
+
 def add_workers_option(p: argparse.ArgumentParser) -> None:
     """Add --workers: processes of the campaign executor (default all cores; 0 runs in this process).
 
@@ -202,8 +250,8 @@ def add_workers_option(p: argparse.ArgumentParser) -> None:
 def config_from_args(args: argparse.Namespace) -> Config:
     """The configuration file (or the paper's defaults) with the command-line overrides applied.
 
-    The overrides are those of :func:`add_scenario_args`, :func:`add_vehicle_args` and
-    :func:`add_flight_args` that were given.
+    The overrides are those of :func:`add_scenario_args`, :func:`add_vehicle_args`,
+    :func:`add_flight_args` and :func:`add_tf_option` that were given.
 
     Parameters
     ----------
@@ -237,7 +285,7 @@ def config_from_args(args: argparse.Namespace) -> Config:
         sections["scenario"] = scenario
     if getattr(args, "m0", None) is not None:
         sections["vehicle"] = {"m0": args.m0}
-    cfg = with_vehicle_args(cfg, args)
+    cfg = with_tf_arg(with_vehicle_args(cfg, args), args)
     return check_config(with_flight_args(cfg.with_(**sections) if sections else cfg, args))
 
 

@@ -10,12 +10,13 @@ from __future__ import annotations
 from ..compare import COMPARE_LAWS, events_markdown, table_markdown
 from ..studies import compare
 from ..userlaws import check_laws, resolve_laws
-from .common import OUT_HELP, add_scenario_args, config_from_args, out_dir, print_json
+from .common import OUT_HELP, add_scenario_args, add_tf_option, config_from_args, out_dir, print_json
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("compare", help="the paper's comparison of MSS-OTALG, aug. OSG and OTALG", description=__doc__)
     add_scenario_args(p)
+    add_tf_option(p)
     p.add_argument("--laws", nargs="+", metavar="LAW", help=f"laws, comma- or space-separated (default "
                    f"{','.join(COMPARE_LAWS)}); a user law as FILE.py:NAME or package.module:NAME")
     p.add_argument("--osg-phi", type=float, metavar="PHI", help="aug. OSG sliding gain Phi_OSG [m/s^2]")

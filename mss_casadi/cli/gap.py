@@ -18,12 +18,13 @@ from pathlib import Path
 
 from ..campaign import DEFAULT_DISPERSION, DISPERSIONS
 from ..config import Config, load_config
-from ..gap import REFERENCE_TERRAIN, table_markdown
+from ..gap import REFERENCE_TERRAIN, auto_markdown, table_markdown
 from ..guidance import law_labels
 from ..lcvx.common import check_solver
 from ..studies import gap
 from ..userlaws import resolve_laws
-from .common import add_vehicle_args, with_vehicle_args
+from ..validate import AUTO_TF
+from .common import add_tf_option, add_vehicle_args, with_vehicle_args
 from .common import OUT_HELP, add_workers_option, count, out_dir, print_json
 
 __all__ = ["add_parser", "run", "study_options"]
@@ -48,6 +49,8 @@ def add_parser(sub) -> None:
                    help=f"reading of Table 1's SD row (default {DEFAULT_DISPERSION}); must match the store's campaign")
     p.add_argument("--config", metavar="FILE", help="TOML configuration file (model and scenario)")
     add_vehicle_args(p)
+    add_tf_option(p, help="auto: also every law at t_f = auto (rows <law>@auto, gap_auto_table.md, gap_tf_curves.png; "
+                        "docs/reference-and-gap.md); SECONDS: the laws' fixed t_f (default the configuration's, 100 s)")
     p.add_argument("--laws", nargs="+", metavar="LAW", help="laws, comma- or space-separated (default every built-in "
                    "law); a user law as FILE.py:NAME or package.module:NAME")
     p.add_argument("--store", metavar="FILE",
@@ -79,7 +82,8 @@ def study_options(args) -> tuple[Config, dict]:
     tuple of (Config, dict)
         The base configuration (``--config`` and the vehicle options) and the study's options: ``n``
         (``--n``; default 300, ``--quick`` 10), ``seed``, ``dispersion``, ``terrain``, ``n_nodes``,
-        ``solver`` and ``laws``.
+        ``solver``, ``laws`` and ``auto_tf`` (``--tf auto`` or ``t_f = "auto"`` in the file; not an option of
+        ``gap_config``).
 
     Raises
     ------
@@ -89,11 +93,16 @@ def study_options(args) -> tuple[Config, dict]:
     """
     n = args.n if args.n is not None else (QUICK_N if args.quick else 300)
     base = with_vehicle_args(load_config(args.config) if args.config else Config(), args)
+    auto = args.tf == AUTO_TF or base.scenario.t_f == AUTO_TF  # adds the rows at t_f = auto
+    if base.scenario.t_f == AUTO_TF:  # the fixed-t_f rows (and their reference) need a number: the paper's
+        base = base.with_(scenario={"t_f": 100.0})
+    if args.tf is not None and args.tf != AUTO_TF:
+        base = base.with_(scenario={"t_f": args.tf})
     solver = check_solver(args.solver)  # before the law runs, which come first
     from .montecarlo import split_values
 
     return base, dict(n=n, seed=args.seed, dispersion=args.dispersion, terrain=args.terrain, n_nodes=args.nodes,
-                      solver=solver, laws=resolve_laws(split_values(args.laws)))
+                      solver=solver, laws=resolve_laws(split_values(args.laws)), auto_tf=auto)
 
 
 def run(args) -> int:
@@ -110,7 +119,7 @@ def run(args) -> int:
         The exit status, 0.
     """
     base, options = study_options(args)
-    gcfg = gap.gap_config(base, **options)
+    gcfg = gap.gap_config(base, **{k: v for k, v in options.items() if k != "auto_tf"})
     store = Path(args.store) if args.store else gap.default_store(gcfg.campaign)
     out = out_dir(args.out)
     study = gap.run(base, **options, store=store, workers=args.workers, progress=not args.no_progress)
@@ -125,6 +134,8 @@ def run(args) -> int:
     print(f"campaign {gcfg.campaign.campaign_id}: n = {gcfg.campaign.n}, seed = {gcfg.campaign.seed}; store {store}")
     print(f"law runs: {t['law_runs_computed']} run now ({t['law_runs_s']:.1f} s); references: "
           f"{t['references_computed']} states solved now ({t['references_s']:.1f} s); total {t['total_s']:.1f} s\n")
-    print(table_markdown(study, law_labels()))
+    print(table_markdown(study, gap.table_labels(study)))
+    if study.auto_laws:
+        print(auto_markdown(study, law_labels()))
     print("wrote " + ", ".join(str(f) for f in files))
     return 0

@@ -20,7 +20,7 @@ from ..stats import CASE_TEXT, TABLE_NUMBERS, paired_test_line, table_markdown
 from ..studies import montecarlo as study
 from ..studies.montecarlo import write_tables
 from ..userlaws import resolve_laws
-from .common import add_vehicle_args, with_vehicle_args
+from .common import add_tf_option, add_vehicle_args, with_tf_arg, with_vehicle_args
 from .common import OUT_HELP, add_flight_args, add_workers_option, count, out_dir, print_json, with_flight_args
 
 __all__ = [
@@ -115,6 +115,7 @@ def add_parser(sub) -> None:
     p.add_argument("--config", metavar="FILE", help="TOML configuration file (sections as in mss_casadi.config)")
     p.add_argument("--no-thrust-error", action="store_true", help="turn the +-5 %% per-axis thrust error off")
     add_vehicle_args(p)
+    add_tf_option(p)
     add_flight_args(p)
     add_output_options(p, json_help="print the statistics as one JSON object")
     p.set_defaults(func=run)
@@ -142,7 +143,7 @@ def study_options(args) -> dict:
     if args.no_thrust_error:
         base = base.with_(scenario={"thrust_error": False})
     base = with_vehicle_args(base, args)
-    base = with_flight_args(base, args)
+    base = with_tf_arg(with_flight_args(base, args), args)
     return {
         "cfg": base,
         "n": args.n,

@@ -24,7 +24,7 @@ from ..config import Config, load_config
 from ..guidance import law_labels
 from ..realism import DEFAULT_STORE, QUICK_GRID, RealismGrid
 from ..studies import realism as study
-from .common import count, out_dir, print_json
+from .common import add_tf_option, count, out_dir, print_json, with_tf_arg
 from .montecarlo import add_executor_options, add_output_options, split_values
 
 __all__ = ["add_parser", "run", "grid_from_args"]
@@ -57,6 +57,7 @@ def add_parser(sub) -> None:
                    help=f"states on which each law's chatter is measured (default {d.chatter_states}; 0: none)")
     p.add_argument("--config", metavar="FILE", help="TOML base configuration (sections as in mss_casadi.config)")
     p.add_argument("--store", metavar="FILE", help=f"SQLite file of every condition (default {DEFAULT_STORE})")
+    add_tf_option(p)
     add_executor_options(p)
     add_output_options(p, json_help="print the grid, every condition's statistics and the chatter as one JSON object")
     p.set_defaults(func=run)
@@ -118,7 +119,7 @@ def run(args) -> int:
     int
         The exit status: 0, or 1 when no condition and law has a mean fuel (no run landed safely).
     """
-    base = load_config(args.config) if args.config else Config()  # first: its [laws] table may name --laws
+    base = with_tf_arg(load_config(args.config) if args.config else Config(), args)  # first: its [laws] table
     grid = grid_from_args(args)
     store = Path(args.store) if args.store else DEFAULT_STORE
     out = out_dir(args.out)

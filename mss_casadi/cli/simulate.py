@@ -6,7 +6,7 @@ from ..guidance import law_names
 from ..status import FAILED
 from ..simulate import simulate
 from ..userlaws import check_laws, resolve_law
-from .common import add_flight_args, add_scenario_args, config_from_args, print_json
+from .common import add_flight_args, add_scenario_args, add_tf_option, config_from_args, print_json
 
 
 def add_parser(sub) -> None:
@@ -14,6 +14,7 @@ def add_parser(sub) -> None:
     p.add_argument("--law", default="mss-otalg", help=f"guidance law, one of {list(law_names())} (default mss-otalg), "
                    "or a user law FILE.py:NAME / package.module:NAME (docs/user-laws.md)")
     add_scenario_args(p)
+    add_tf_option(p)
     add_flight_args(p)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.set_defaults(func=run)
@@ -25,7 +26,7 @@ def format_summary(s) -> str:
         ("status", s.status),
         *([("reason", s.reason)] if s.reason else []),
         ("fuel used", f"{s.fuel_used_kg:.3f} kg"),
-        ("touchdown time", f"{s.touchdown_time_s:.6f} s"),
+        ("touchdown time", f"{s.touchdown_time_s:.6f} s (t_f = {s.t_f_s:g} s)"),
         ("final position", "(" + ", ".join(f"{x:.4g}" for x in s.final_position_m) + ") m"),
         ("final velocity", "(" + ", ".join(f"{x:.4g}" for x in s.final_velocity_mps) + ") m/s"),
         ("miss distance (3-D)", f"{s.miss_distance_m:.4g} m"),

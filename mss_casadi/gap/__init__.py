@@ -65,9 +65,10 @@ scenario's seed) like the nominal and comparison studies.
 
 from __future__ import annotations
 
-from . import references, study, tables
+from . import autorows, references, study, tables
+from .autorows import *  # noqa: F401,F403  (run_auto_rows, auto_table, auto_markdown, write_auto, auto_name, ...)
 from .references import *  # noqa: F401,F403  (GapConfig, ReferenceCache, reference_problem, state_references, ...)
 from .study import *  # noqa: F401,F403  (GapStudy, nominal_runs, run_gap_study, TRAJECTORY_LAWS)
 from .tables import *  # noqa: F401,F403  (gap_row, gap_table, table_markdown, table_csv, rows_csv, write_tables, ...)
 
-__all__ = references.__all__ + study.__all__ + tables.__all__
+__all__ = references.__all__ + study.__all__ + tables.__all__ + autorows.__all__

@@ -61,10 +61,15 @@ class GapStudy:
     """Wall time of each phase [s] and the numbers of runs/references computed now."""
     store_path: Path | None = None
     """The SQLite store of law runs and references (None: in memory)."""
+    auto_laws: tuple = ()
+    """Names of the rows at t_f = auto (``<law>@auto``, :func:`~mss_casadi.gap.autorows.run_auto_rows`)."""
+    tf_curves: dict | None = None
+    """The nominal state's fuel against t_f (:func:`mss_casadi.tfcurves.tf_curves`; None without auto rows)."""
 
     def table(self) -> list[dict]:
         """The gap table: one row per case and law (:func:`~mss_casadi.gap.tables.gap_table`)."""
-        return gap_table(self.rows, self.config.campaign.laws, self.config.campaign.cases)
+        laws = tuple(self.config.campaign.laws) + tuple(self.auto_laws)  # the rows at t_f = auto after the others
+        return gap_table(self.rows, laws, self.config.campaign.cases)
 
     def nominal_summary(self) -> dict:
         """Nominal reference fuels and t_f (JSON-able)."""

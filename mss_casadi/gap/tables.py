@@ -57,7 +57,7 @@ def gap_row(law: str, case: str, idx: int, run: dict, refs: dict, tf: float) -> 
         The state's references ``{"fixed": payload, "free": payload}``
         (:func:`~mss_casadi.gap.references.state_references`).
     tf : float
-        The laws' final time [s].
+        The final time the run flew [s] (the laws' t_f; per run at t_f = auto).
 
     Returns
     -------
@@ -80,6 +80,9 @@ def gap_row(law: str, case: str, idx: int, run: dict, refs: dict, tf: float) -> 
         "touchdown_time_s": t_td,
         "early": bool(run["status"] in TOUCHDOWN_OUTCOMES and t_td < tf - EARLY_TOUCHDOWN_S),
         "horizontal_miss_m": run.get("horizontal_miss_m", math.nan),
+        "miss_distance_m": run.get("miss_distance_m", math.nan),
+        "touchdown_speed_mps": float(np.linalg.norm(run.get("final_velocity_mps", [math.nan] * 3))),
+        "t_f_s": tf,
         "terrain_violated": bool(run.get("terrain_violated", False)),
         "ref_fixed_kg": ref_fixed,
         "ref_free_kg": ref_free,

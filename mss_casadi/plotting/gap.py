@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..gap import NOMINAL_INDEX, TRAJECTORY_LAWS, GapStudy
+from ..gap import NOMINAL_INDEX, TRAJECTORY_LAWS, GapStudy, base_law
 from ..guidance import law_color, law_label
 from .common import plt, save_figure, terrain_outline
 
@@ -42,8 +42,8 @@ def plot_gap_distribution(study: GapStudy, path: str | Path) -> list[Path]:
     list of pathlib.Path
         The files written.
     """
-    laws, cases = study.config.campaign.laws, study.config.campaign.cases
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), sharey=False)
+    laws, cases = tuple(study.config.campaign.laws) + tuple(study.auto_laws), study.config.campaign.cases
+    fig, axes = plt.subplots(1, 2, figsize=(12 + 1.5 * len(study.auto_laws), 4.5), sharey=False)
     width = 0.8 / max(1, len(cases))
     for ax, key, title in ((axes[0], "gap_tf", f"reference at $t_f$ = {study.config.tf:g} s"),
                            (axes[1], "gap_opt", "reference at the optimal $t_f$")):
@@ -54,7 +54,7 @@ def plot_gap_distribution(study: GapStudy, path: str | Path) -> list[Path]:
                 vals = np.array([r[key] for r in sel if r["idx"] != NOMINAL_INDEX and np.isfinite(r[key])])
                 data.append(100.0 * vals)
                 pos.append(i + (j - (len(cases) - 1) / 2) * width)
-                colors.append(law_color(law, "tab:red"))
+                colors.append(law_color(base_law(law)[0], "tab:red"))
                 nom = [r[key] for r in sel if r["idx"] == NOMINAL_INDEX]
                 nominal.append(100.0 * nom[0] if nom else np.nan)
             bp = ax.boxplot(data, positions=pos, widths=0.9 * width, patch_artist=True, showfliers=True,
@@ -66,7 +66,7 @@ def plot_gap_distribution(study: GapStudy, path: str | Path) -> list[Path]:
                     patch.set_hatch("//")
             ax.plot(pos, nominal, "*", color="k", ms=9, label="nominal state" if j == 0 else None)
         ax.axhline(0.0, color="0.4", lw=0.8)
-        ax.set_xticks(range(len(laws)), [law_label(x) for x in laws])
+        ax.set_xticks(range(len(laws)), [_label(x) for x in laws], fontsize=8 if study.auto_laws else None)
         ax.set(title=title, ylabel="fuel gap [%]")
         ax.grid(axis="y", alpha=0.3)
     handles = [plt.Rectangle((0, 0), 1, 1, fc="0.6", alpha=0.75 if j == 0 else 0.35, hatch="//" if j else None)
@@ -78,6 +78,12 @@ def plot_gap_distribution(study: GapStudy, path: str | Path) -> list[Path]:
                  f"(reference: open-loop optimum of the nominal model, terrain {study.config.terrain})", fontsize=10)
     fig.tight_layout()
     return save_figure(fig, path)
+
+
+def _label(name: str) -> str:
+    """A law's tick label; ``<law>@auto`` (the rows at t_f = auto) as its label over "t_f auto"."""
+    law, auto = base_law(name)
+    return f"{law_label(law)}\n$t_f$ auto" if auto else law_label(law)
 
 
 def _rect(ax, w, **kw):

@@ -21,10 +21,11 @@ from typing import Sequence
 from ..campaign import DEFAULT_DISPERSION, CampaignConfig
 from ..config import Config
 from ..gap import GapConfig, GapStudy, run_gap_study, table_markdown, write_tables
+from ..gap.autorows import auto_markdown, base_law, run_auto_rows, write_auto
 from ..guidance import law_labels
 from ..outputs import output_dir
 
-__all__ = ["GapStudy", "default_store", "gap_config", "run", "write", "report"]
+__all__ = ["GapStudy", "default_store", "gap_config", "run", "write", "report", "table_labels"]
 
 
 def default_store(ccfg: CampaignConfig) -> Path:
@@ -105,6 +106,7 @@ def run(
     n_nodes: int = 100,
     solver: str = "CLARABEL",
     laws: Sequence[str] | None = None,
+    auto_tf: bool = False,
 ) -> GapStudy:
     """Run (or resume) the gap study of ``cfg`` over ``n`` Monte Carlo states and the nominal state.
 
@@ -133,6 +135,9 @@ def run(
         cvxpy solver of the reference (default ``"CLARABEL"``).
     laws : sequence of str or None, optional
         Laws of the campaign; None for every built-in law.
+    auto_tf : bool, optional
+        Also run every law at ``t_f = "auto"`` (:func:`mss_casadi.gap.autorows.run_auto_rows`: rows
+        ``<law>@auto``, the nominal fuel-against-t_f curves); default False.
 
     Returns
     -------
@@ -146,7 +151,8 @@ def run(
     """
     gcfg = gap_config(cfg, n=n, seed=seed, dispersion=dispersion, terrain=terrain, n_nodes=n_nodes, solver=solver,
                       laws=laws)
-    return run_gap_study(gcfg, store, workers=workers, progress=progress)
+    result = run_gap_study(gcfg, store, workers=workers, progress=progress)
+    return run_auto_rows(result, store, workers=workers, progress=progress) if auto_tf else result
 
 
 def write(result: GapStudy, out: str | Path, *, figures: bool = True) -> list[Path]:
@@ -167,12 +173,29 @@ def write(result: GapStudy, out: str | Path, *, figures: bool = True) -> list[Pa
         The files written.
     """
     out = output_dir(out)
-    files = write_tables(result, out, law_labels())
+    files = write_tables(result, out, table_labels(result))
     if figures:
         from ..plotting.gap import write_figures
 
         files += write_figures(result, out)
-    return files
+    return files + write_auto(result, out, law_labels(), figures=figures)  # the rows at t_f = auto, if run
+
+
+def table_labels(result: GapStudy) -> dict:
+    """Display label per law name of the gap table, with those of the rows at t_f = auto.
+
+    Parameters
+    ----------
+    result : GapStudy
+        Result of :func:`run`.
+
+    Returns
+    -------
+    dict
+        :func:`~mss_casadi.guidance.law_labels` and ``<law>@auto``: "<label> (t_f auto)".
+    """
+    labels = law_labels()
+    return labels | {a: f"{labels.get(base_law(a)[0], a)} (t_f auto)" for a in result.auto_laws}
 
 
 def report(result: GapStudy) -> str:
@@ -192,6 +215,8 @@ def report(result: GapStudy) -> str:
         "## Fuel-optimality gap (not in the paper)\n\n"
         f"Reference: lossless convexification, open loop, nominal model; {result.config.campaign.n} Monte Carlo states "
         "and the nominal state. gap = law fuel / optimal fuel - 1.\n\n"
-        f"{table_markdown(result, law_labels())}\n\n![gap](gap_distribution.png)\n\n"
+        f"{table_markdown(result, table_labels(result))}\n\n![gap](gap_distribution.png)\n\n"
         "![nominal optimum against the laws](gap_nominal_trajectories.png)\n"
+        + (f"\n### Choosing t_f: every law at t_f = auto\n\n{auto_markdown(result, law_labels())}\n"
+           "![fuel against t_f from the nominal state](gap_tf_curves.png)\n" if result.auto_laws else "")
     )
