@@ -15,11 +15,13 @@ import shutil
 import subprocess
 import tempfile
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Sequence
 
 import casadi as ca
 
-__all__ = ["compile_function", "compiled_available"]
+__all__ = ["compile_function", "compile_functions", "compiled_available"]
 
 
 def _cache_dir() -> Path:
@@ -56,32 +58,69 @@ def compile_function(fun: ca.Function) -> tuple[ca.Function, bool]:
     -------
     tuple of (casadi.Function, bool)
     """
+    return compile_functions([fun])[0]
+
+
+def compile_functions(funs: Sequence[ca.Function], jobs: int | None = None) -> list[tuple[ca.Function, bool]]:
+    """:func:`compile_function` of several functions; the missing libraries are compiled side by side.
+
+    The C sources are generated one after another (CasADi's code generator), the compilers run side by side.
+
+    Parameters
+    ----------
+    funs : sequence of casadi.Function
+        The functions to compile.
+    jobs : int or None, optional
+        Compilers at most at once (None: the number of cores).
+
+    Returns
+    -------
+    list of tuple of (casadi.Function, bool)
+        One ``(function, compiled)`` per function, in order.
+    """
     cc = _compiler()
     if cc is None:
-        return fun, False
+        return [(f, False) for f in funs]
+    libs = [_library(f) for f in funs]
+    todo = {str(lib): (f.name(), src, lib) for f, (src, lib) in zip(funs, libs) if not lib.exists()}
+    with ThreadPoolExecutor(max_workers=max(1, min(len(todo), jobs or os.cpu_count() or 1))) as pool:
+        errors = dict(zip(todo, pool.map(lambda job: _build(cc, *job), todo.values())))
+    out = []
+    for f, (_, lib) in zip(funs, libs):
+        if errors.get(str(lib)):
+            warnings.warn(
+                f"compiling the campaign integrator failed ({errors[str(lib)]}); "
+                f"falling back to CasADi's virtual machine (slower, same model)",
+                RuntimeWarning,
+                stacklevel=3,
+            )
+            out.append((f, False))
+        else:
+            out.append((ca.external(f.name(), str(lib)), True))
+    return out
+
+
+def _library(fun: ca.Function) -> tuple[str, Path]:
+    """(C source, library path in the cache) of ``fun``."""
     name = fun.name()
     cg = ca.CodeGenerator(name + ".c", {"with_header": False})
     cg.add(fun)
     src = cg.dump()
     key = hashlib.sha256((src + " ".join(_CFLAGS) + ca.__version__).encode()).hexdigest()[:20]
-    cache = _cache_dir()
-    lib = cache / f"{name}_{key}.so"
-    if not lib.exists():
-        try:
-            cache.mkdir(parents=True, exist_ok=True)
-            with tempfile.TemporaryDirectory(dir=cache) as tmp:
-                c_file = Path(tmp) / f"{name}.c"
-                c_file.write_text(src)
-                so_tmp = Path(tmp) / f"{name}.so"
-                subprocess.run([cc, *_CFLAGS, "-o", str(so_tmp), str(c_file), "-lm"], check=True, capture_output=True)
-                os.replace(so_tmp, lib)  # atomic: concurrent builders of the same key agree
-        except (OSError, subprocess.CalledProcessError) as exc:
-            detail = getattr(exc, "stderr", b"") or b""
-            warnings.warn(
-                f"compiling the campaign integrator failed ({exc}; {detail.decode(errors='replace')[:200]}); "
-                f"falling back to CasADi's virtual machine (slower, same model)",
-                RuntimeWarning,
-                stacklevel=2,
-            )
-            return fun, False
-    return ca.external(name, str(lib)), True
+    return src, _cache_dir() / f"{name}_{key}.so"
+
+
+def _build(cc: str, name: str, src: str, lib: Path) -> str:
+    """Compile ``src`` into ``lib``; "" on success, else what went wrong."""
+    try:
+        lib.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
+            c_file = Path(tmp) / f"{name}.c"
+            c_file.write_text(src)
+            so_tmp = Path(tmp) / f"{name}.so"
+            subprocess.run([cc, *_CFLAGS, "-o", str(so_tmp), str(c_file), "-lm"], check=True, capture_output=True)
+            os.replace(so_tmp, lib)  # atomic: concurrent builders of the same key agree
+    except (OSError, subprocess.CalledProcessError) as exc:
+        detail = getattr(exc, "stderr", b"") or b""
+        return f"{exc}; {detail.decode(errors='replace')[:200]}"
+    return ""

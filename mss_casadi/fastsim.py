@@ -38,19 +38,20 @@ import os
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Iterable, Sequence
 
 import casadi as ca
 import numpy as np
 
 from .barriers import check_config
-from .compiled import compile_function, compiled_available
+from .compiled import compile_function, compile_functions, compiled_available
 from .config import AugOSGGains, Config, MSSGains
 from .conditions import Navigation
 from .dynamics import STATE, initial_state, runtime_arguments, sampled
 from .errors import ConfigError
 from .events import locate_touchdown
 from .guidance import check_law, get_law
+from .batchgrid import batch_periods, call_params, navigation_errors
 from .runparams import RuntimeModel
 from .sampled import Guide, HoldGrid, batch_commands, flight_guide, hold_grid, with_controller_stats
 from .stepper import NAV_SIZE, period_function, rk4_step_function, thrust_function, updating_period_function
@@ -74,6 +75,7 @@ __all__ = [
     "model_config",
     "compile_function",
     "compiled_available",
+    "compile_models",
     "integrator_compiled",
     "simulate_fast",
     "simulate_many",
@@ -140,12 +142,44 @@ _BUILD_LOCK = threading.Lock()  # SX graph construction is not thread-safe (thre
 
 
 @functools.lru_cache(maxsize=32)
+def _period(law: str, mcfg: Config, n_steps: int) -> ca.Function:
+    """The period function of one model, named for its library (before compilation)."""
+    F = period_function(law, mcfg, n_steps)
+    return ca.Function(f"period_{law.replace('-', '_')}_{n_steps}", F.mx_in(), F.call(F.mx_in()), F.name_in(), F.name_out())
+
+
+@functools.lru_cache(maxsize=32)
 def _model_functions(law: str, mcfg: Config, n_steps: int):
     """(period function, compiled or not; thrust function) of one model."""
-    F = period_function(law, mcfg, n_steps)
-    F = ca.Function(f"period_{law.replace('-', '_')}_{n_steps}", F.mx_in(), F.call(F.mx_in()), F.name_in(), F.name_out())
-    Fc, compiled = compile_function(F)
+    Fc, compiled = compile_function(_period(law, mcfg, n_steps))
     return Fc, compiled, thrust_function(law, mcfg)
+
+
+def compile_models(runs: Iterable[tuple[str, Config]], steps_per_period: int = DEFAULT_STEPS_PER_PERIOD) -> int:
+    """Build the campaign integrator's models of ``(law, cfg)`` runs and compile the missing ones side by side.
+
+    One model per law and :func:`model_config` (t_f and the gains are run-time parameters), one C compiler per core
+    (:func:`mss_casadi.compiled.compile_functions`), so that worker processes then load the cached libraries instead
+    of compiling the same one each. Continuous guidance only (a sampled flight's updating function is compiled
+    where it is first flown).
+
+    Parameters
+    ----------
+    runs : iterable of (str, Config)
+        Law names and configurations of the runs to come.
+    steps_per_period : int, optional
+        RK4 steps per output period, default 20.
+
+    Returns
+    -------
+    int
+        The number of distinct models.
+    """
+    with _BUILD_LOCK:
+        keys = list(dict.fromkeys((law, _model(law, cfg)) for law, cfg in runs))
+        funs = [_period(law, m, steps_per_period) for law, m in keys]
+    compile_functions(funs)
+    return len(keys)
 
 
 def integrator_compiled(law: str, cfg: Config, steps_per_period: int | None = None) -> bool:
@@ -267,22 +301,6 @@ def _locate_touchdown(F, xa, param, ta, L_per, first, n_steps, z_td):
     return ta + L, x, np.asarray(F(ta, xa, param, L)[2], dtype=float).ravel()
 
 
-def _period_times(cfg: Config, grid: HoldGrid) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Start time, length, hold-interval index and whether it ends on an output sample, of every period of a run.
-
-    The periods are the output periods, or the segments of ``grid`` when the guidance period is shorter, up to the
-    run's t_f.
-    """
-    dt_e, n_int, k = interval_layout(cfg)
-    n = k if grid.per_interval == 1 else grid.per_interval  # periods per interval
-    t_f = cfg.scenario.t_f
-    q = np.arange(n_int * n)
-    i = q // n
-    L = np.minimum(dt_e, t_f - i * dt_e) / n
-    out = np.ones(q.size, dtype=bool) if n == k else (q % n + 1) % grid.segments_per_output == 0
-    return i * dt_e + (q - i * n) * L, L, i, out
-
-
 def _batch_grid(lanes: Sequence[_Lane], mcfg: Config) -> tuple[HoldGrid, int, int]:
     """The first lane's hold grid, the periods per call and the guidance updates per output period computed
     inside the compiled call (0: none, or between calls in Python: one guidance period per call). Sampled
@@ -313,70 +331,6 @@ class _Flight:
     """Parameters of the period it stopped in (the touchdown row's)."""
 
 
-@dataclass
-class _Periods:
-    """The periods of a batch's calls, per lane (its own t_f; padded to whole calls), and the segments of the hold
-    grid they hold.
-
-    Without updates in the graph a period is a segment; with ``ku`` updates per output period, an output
-    period of ``ku`` segments (``seg``: start, length, interval index of every segment).
-    """
-
-    t: np.ndarray
-    """(lanes, calls K): start of each period."""
-    L: np.ndarray
-    interval: np.ndarray
-    keep: list
-    """Per lane: rows of the period ends kept as output samples (with row 0, the start)."""
-    tgrid: list
-    """Per lane: time of each row, 0, then the end of each period."""
-    seg: list
-    n_out: np.ndarray
-    """Per lane: its periods."""
-    n_calls: int
-
-
-def _periods(lanes: Sequence[_Lane], K: int, ku: int) -> _Periods:
-    per = [_period_times(ln.cfg, ln.grid) for ln in lanes]
-    step = max(ku, 1)
-    n_out = np.array([t_s[::step].size for t_s, *_ in per])
-    n_calls = int(-(-n_out.max() // K))
-    T, L, I = (np.empty((len(lanes), n_calls * K)) for _ in range(3))
-    keep, tgrid = [], []
-    for j, (t_s, L_s, i_s, out_s) in enumerate(per):
-        pad = n_calls * K - n_out[j]
-        T[j] = np.concatenate([t_s[::step], np.full(pad, lanes[j].cfg.scenario.t_f)])
-        L[j] = np.concatenate([L_s[::step], np.zeros(pad)])
-        I[j] = np.concatenate([i_s[::step], np.full(pad, i_s[-1])])
-        keep.append(np.concatenate([[True], out_s if ku == 0 else np.ones(n_out[j], dtype=bool)]))
-        tgrid.append(np.concatenate([[0.0], (t_s + L_s)[step - 1 :: step]]))
-    return _Periods(T, L, I.astype(int), keep, tgrid, [p[:3] for p in per], n_out, n_calls)
-
-
-def _navigation(lanes: Sequence[_Lane], pr: _Periods, ku: int) -> np.ndarray:
-    """(n, periods, 6 ku): the navigation errors (bias plus noise) of each output period's updates, per lane."""
-    nav = np.zeros((len(lanes), pr.t.shape[1], NAV_SIZE * ku))
-    for j, ln in enumerate(lanes):
-        e = ln.guide.bias + ln.guide.noise  # as Guide.seen adds them
-        nav[j, : pr.n_out[j]] = e.reshape(pr.n_out[j], NAV_SIZE * ku)
-    return nav
-
-
-def _call_params(pr: _Periods, sl: slice, act: np.ndarray, draws, amp, side: np.ndarray, theta) -> np.ndarray:
-    """(4 + len(side) + len(theta), K m): the parameters of one call's periods, lane-major: the thrust error of
-    each period's interval, the amplitude, ``side`` (the held commands (3, n), or the navigation errors
-    (n, periods, 6 ku)) and the run-time parameters ``theta`` (n_theta, n)."""
-    K, m = sl.stop - sl.start, act.size
-    nav = side.ndim == 3
-    n_side = side.shape[2] if nav else side.shape[0]
-    P = np.empty((4 + n_side + theta.shape[0], K * m))
-    P[0:3] = draws[act[:, None], pr.interval[act, sl], :].reshape(K * m, 3).T
-    P[3] = np.repeat(amp[act], K)
-    P[4 : 4 + n_side] = side[act, sl].reshape(K * m, -1).T if nav else np.repeat(side[:, act], K, axis=1)
-    P[4 + n_side :] = np.repeat(theta[:, act], K, axis=1)
-    return P
-
-
 def _run_batch(law: str, lanes: Sequence[_Lane], mcfg: Config, n_steps: int) -> list[tuple]:
     """Integrate lanes together. Returns per lane (t, X, thrust, status, reason, path minima, P) on the output grid.
 
@@ -394,14 +348,14 @@ def _run_batch(law: str, lanes: Sequence[_Lane], mcfg: Config, n_steps: int) -> 
         n_steps = -(-n_steps // grid.segments_per_output)
     with _BUILD_LOCK:
         F1, _, thrust_fn = _model_functions(law, mcfg, n_steps)
-    pr = _periods(lanes, K, ku)
+    pr = batch_periods(lanes, K, ku)
     draws = np.zeros((n, max(ln.draws.shape[0] for ln in lanes), 3))  # (n, n_int, 3), each lane its own n_int
     for j, ln in enumerate(lanes):
         draws[j, : ln.draws.shape[0]] = ln.draws
     amp = np.array([ln.amp for ln in lanes])
     hold = np.stack([ln.hold for ln in lanes], axis=1)  # (0 or 3, n): the held commands
     theta = np.stack([ln.theta for ln in lanes], axis=1)  # (0 or 10, n): the run-time parameters
-    nav = _navigation(lanes, pr, ku) if ku else None
+    nav = navigation_errors(lanes, pr, ku) if ku else None
     n_rows = int(pr.n_out.max()) + 1
     X = np.stack([ln.x0 for ln in lanes], axis=1)  # (10, n)
     buf = np.full((n_rows, STATE.size, n), np.nan)
@@ -421,7 +375,7 @@ def _run_batch(law: str, lanes: Sequence[_Lane], mcfg: Config, n_steps: int) -> 
         sl = slice(c * K, (c + 1) * K)
         if c and hold.size and not ku:  # guidance update c, from the lanes' states now (one t_f per sampled batch)
             hold[:, act] = batch_commands([lanes[j].guide for j in act], c, pr.t[act[0], c * K], X[:, act])
-        P = _call_params(pr, sl, act, draws, amp, nav if ku else hold, theta)
+        P = call_params(pr, sl, act, draws, amp, nav if ku else hold, theta)
         T0, Lm = pr.t[act, sl].reshape(1, -1), pr.L[act, sl].reshape(1, -1)
         Xn, Tn, Mn, Fn = _batch_function(law, mcfg, n_steps, m, K, ku)(X[:, act], T0, P, Lm)
         Xn, Tn, Mn = (np.asarray(A).reshape(A.shape[0], m, K) for A in (Xn, Tn, Mn))

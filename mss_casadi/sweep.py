@@ -58,7 +58,7 @@ from pathlib import Path
 from .campaign import DEFAULT_DISPERSION, DISPERSIONS, CampaignConfig, Executed, check_names, run_stored
 from .config import AugOSGGains, Config, MSSGains, read_toml
 from .errors import ConfigError
-from .fastsim import DEFAULT_BATCH
+from .fastsim import DEFAULT_BATCH, compile_models
 from .guidance import get_law
 from .outputs import DEFAULT_OUT
 from .pareto import (
@@ -413,7 +413,9 @@ def run_sweep(
     workers, scheduler : optional
         As in :func:`mss_casadi.campaign.run_campaign`.
     chunk : int or None, optional
-        Runs per task; None for ``min(n, 32)``: a point of the default sweep is one task, its model compiled once.
+        Runs per task; None for ``min(n, 32)``: a point of the default sweep is one task. The gains are run-time
+        parameters of the campaign integrator (:mod:`mss_casadi.runparams`): one compiled model per law serves
+        every point.
     progress : bool, optional
         Show a progress bar on stderr (default True).
     **campaign_options
@@ -422,6 +424,8 @@ def run_sweep(
     base = base or Config()
     points = grid_points(grid)
     campaigns = [point_campaign(grid, p, base, **campaign_options) for p in points]
+    if scheduler is None and campaigns and campaigns[0].integrator == "fast":  # each law's one model, compiled here
+        compile_models(((p.law, cc.base) for p, cc in zip(points, campaigns)), campaigns[0].steps_per_period)
     done = run_stored(
         campaigns, store_path, multi=True, workers=workers, scheduler=scheduler, chunk=chunk,
         default_chunk=min(grid.n, DEFAULT_BATCH), progress=progress, desc="sweep", points=len(points),
