@@ -1,15 +1,18 @@
 """Scale benchmark (issue 14 item 5): a 100,000-run campaign on a Dask LocalCluster in flat client memory.
 
     python benchmarks/bench_scale.py [--n-states 12500] [--workers 2] [--out DIR] [--chunk 32]
-                                     [--store-rows 50000] [--no-compare]
+                                     [--store-rows 50000] [--time-limit S] [--no-compare]
 
 (a) The campaign: ``--n-states`` Table 1 states x 4 laws x 2 cases (default 12,500 x 8 = 100,000 runs) on a
     ``distributed.LocalCluster`` of ``--workers`` single-threaded worker processes, into the store
-    ``DIR/scale.sqlite`` (run the same command again to resume it), statistics by SQL from the store
+    ``DIR/scale.sqlite`` (run the same command again to resume it; a 16-run warm-up campaign first, untimed, so
+    that each worker has imported the package and loaded the compiled laws), statistics by SQL from the store
     (``montecarlo.run(..., keep_rows=False)``, :mod:`mss_casadi.storestats`). A thread samples the resident
     memory of this process (the client, with the LocalCluster's scheduler in it) every 0.2 s; printed: its
     peak (and the kernel's high-water mark VmHWM), the workers' peak, runs/s, the client's CPU seconds per
-    run, Tables 2 and 3 with the p95 of fuel and miss.
+    run, Tables 2 and 3 with the p95 of fuel and miss. ``--time-limit S`` stops the campaign after S seconds
+    as a Ctrl-C would (the tasks at hand are stored; run the command again to resume) and prints the same
+    numbers for the runs computed so far.
 (b) The store alone: ``--store-rows`` synthetic rows into a fresh store, as the campaign writes them (a
     claim and an insert per task of ``--chunk`` rows, one commit each) and in batches of 1,000 rows: rows/s
     the single SQLite writer takes, i.e. where the store becomes the bottleneck.
@@ -27,6 +30,7 @@ import json
 import logging
 import math
 import os
+import signal
 import subprocess
 import sys
 import threading
@@ -83,7 +87,7 @@ class MemorySampler(threading.Thread):
 
 
 # ---------------------------------------------------------------- (a) campaign
-def campaign(n: int, workers: int, out: Path, chunk: int) -> dict:
+def campaign(n: int, workers: int, out: Path, chunk: int, time_limit: float = 0.0) -> dict:
     from distributed import LocalCluster
 
     logging.getLogger("distributed").setLevel(logging.ERROR)
@@ -97,17 +101,32 @@ def campaign(n: int, workers: int, out: Path, chunk: int) -> dict:
     sampler.start()
     t0 = time.perf_counter()
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        warm = out / "warmup.sqlite"  # each worker imports the package and loads the compiled laws: not timed
+        for f in (warm, warm.with_name(warm.name + "-wal"), warm.with_name(warm.name + "-shm")):
+            f.unlink(missing_ok=True)
+        mc.run(n=2, store=warm, scheduler=cluster.scheduler_address, chunk=1, keep_rows=False)
         t_cluster = time.perf_counter() - t0
         cpu0 = sum(psutil.Process().cpu_times()[:2])
         t1 = time.perf_counter()
-        study = mc.run(n=n, store=store, scheduler=cluster.scheduler_address, chunk=chunk, progress=True,
-                       keep_rows=False)  # fmt: skip
+        # after time_limit, Ctrl-C as a user would: the tasks at hand are stored, the campaign stops
+        timer = threading.Timer(time_limit, os.kill, (os.getpid(), signal.SIGINT))
+        if time_limit:
+            timer.start()
+        try:
+            study = mc.run(n=n, store=store, scheduler=cluster.scheduler_address, chunk=chunk, progress=True,
+                           keep_rows=False)  # fmt: skip
+        except KeyboardInterrupt:
+            study = None
+        finally:
+            timer.cancel()
         wall = time.perf_counter() - t1
         cpu = sum(psutil.Process().cpu_times()[:2]) - cpu0
     sampler.stop()
-    ex = study.campaign.executed
+    with RunStore(store, ccfg) as st:
+        ex = st.count() - before
     res = {
-        "states": n, "runs": n * 8, "stored_before": before, "executed": ex, "cluster_start_s": t_cluster,
+        "states": n, "runs": n * 8, "complete": study is not None, "stored_before": before, "executed": ex,
+        "cluster_start_and_warmup_s": t_cluster,
         "wall_s": wall, "runs_per_s": ex / wall if wall else math.nan, "client_peak_rss_mib": sampler.peak,
         "client_vmhwm_mib": vm_hwm(), "worker_peak_rss_mib": sampler.workers_peak,
         "client_cpu_s_per_run": cpu / ex if ex else math.nan, "store": str(store),
@@ -118,12 +137,15 @@ def campaign(n: int, workers: int, out: Path, chunk: int) -> dict:
         p95 = stored_statistics(st, ccfg.laws, ccfg.cases, n=n, percentiles=(95,))
     res["stats_s"] = time.perf_counter() - t2
     labels = law_labels()
+    if study is None:
+        print(f"\nstopped after {time_limit:g} s (--time-limit): {ex} runs stored; the same command resumes the campaign")
     for case in ccfg.cases:
-        print(f"\nTable {TABLE_NUMBERS[case]} ({case}), {n} states:\n" + table_markdown(study.statistics, case, labels))
+        print(f"\nTable {TABLE_NUMBERS[case]} ({case}), {n} states{'' if study else ', runs stored so far'}:\n"
+              + table_markdown(p95, case, labels))  # fmt: skip
         for law, s in p95["cases"][case].items():
             print(f"  {labels.get(law, law)}: p95 fuel {s['fuel_used_kg']['p95']:.3f} kg, "
                   f"p95 miss {s['miss_distance_m']['p95']:.3g} m over {s['used']} safe landings")  # fmt: skip
-    for case, test in study.tests.items():
+    for case, test in (study.tests.items() if study else ()):
         print(paired_test_line(test, case, n))
     return res
 
@@ -197,6 +219,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=Path("/tmp/mss-scale"), help="folder of the stores")
     ap.add_argument("--chunk", type=int, default=32, help="runs per task")
     ap.add_argument("--store-rows", type=int, default=50_000, help="synthetic rows of the store benchmark (0: skip)")
+    ap.add_argument("--time-limit", type=float, default=0.0,
+                    help="stop the campaign after this many seconds (Ctrl-C: stored runs kept, resumable); 0: none")
     ap.add_argument("--no-compare", action="store_true", help="skip (c), the rows-vs-SQL statistics comparison")
     ap.add_argument("--measure", choices=("rows", "sql"), help=argparse.SUPPRESS)
     ap.add_argument("--store", help=argparse.SUPPRESS)
@@ -205,8 +229,8 @@ def main(argv=None) -> int:
         measure(a.measure, a.store, a.n_states)
         return 0
     a.out.mkdir(parents=True, exist_ok=True)
-    res = campaign(a.n_states, a.workers, a.out, a.chunk)
-    print(f"\ncampaign: {res['executed']} runs computed ({res['stored_before']} were stored) in {res['wall_s']:.1f} s "
+    res = campaign(a.n_states, a.workers, a.out, a.chunk, a.time_limit)
+    print(f"\ncampaign{'' if res['complete'] else ' (stopped by --time-limit)'}: {res['executed']} runs computed ({res['stored_before']} were stored) in {res['wall_s']:.1f} s "
           f"on {a.workers} Dask workers: {res['runs_per_s']:.1f} runs/s; client peak RSS {res['client_peak_rss_mib']:.0f} MiB "
           f"(VmHWM {res['client_vmhwm_mib']:.0f} MiB), worker peak {res['worker_peak_rss_mib']:.0f} MiB; client "
           f"{1e3 * res['client_cpu_s_per_run']:.2f} ms CPU per run; store {res['store_mib']:.0f} MiB; statistics with p95 "

@@ -31,7 +31,7 @@ LAYERS = [
      "terms; user laws; the lander model and the named state.", ["barriers", "guidance", "userlaws", "mpclaw", "runparams", "dynamics"]),
     ("simulation", "Simulation", "The CVODES closed loop, sampled guidance, events between samples, the "
      "compiled campaign integrator, Definition 1 and event times.",
-     ["simulate", "cvodes", "sampled", "events", "fastsim", "stepper", "compiled", "analysis"]),
+     ["simulate", "cvodes", "sampled", "events", "fastsim", "stepper", "batchgrid", "compiled", "analysis"]),
     ("campaigns", "Campaigns", "Serial, process-pool and Dask execution; Table 1 states; campaigns, tasks "
      "and seeds; the SQLite store; statistics and the t-test (also by SQL from the store).",
      ["executor", "sampling", "campaign", "runrows", "store", "stats", "storestats"]),
