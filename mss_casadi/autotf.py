@@ -24,8 +24,8 @@ first:
 Why the law's closed loop and not the convex optimum's t* times a margin: the laws' trajectories are not the
 optimum's (which coasts, then brakes late), so where their barriers meet the steps is law-specific. From the
 nominal state every law's fuel is flat about t* = 43 s; from Monte Carlo state 0 every law goes through the steps
-at 1.0 t* and MSS-OTALG's least fuel is at 1.6 t* (docs/reference-and-gap.md, "Choosing t_f", with the
-numbers). Why the perturbed flight: with a_p = 0 alone the rule chose t_f down to 1.2 t_min, where MSS-OTALG
+at 1.0 t* and MSS-OTALG's least fuel is at 1.6 t* (docs/reference-and-gap.md, "Choosing the final time
+automatically", with the numbers). Why the perturbed flight: with a_p = 0 alone the rule chose t_f down to 1.2 t_min, where MSS-OTALG
 crashed under the perturbation. The flights use the compiled campaign integrator with t_f a run-time parameter
 (22 flights in three batches, about a second).
 
