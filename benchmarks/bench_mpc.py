@@ -61,12 +61,13 @@ def bench_lcvx_mpc(quick: bool, n_states: int | None = None, log=print) -> dict:
     """
     n = n_states or (3 if quick else 10)
     cfgs = _configs(n, ("zero",) if quick else ("zero", "perturbed"))
-    simulate_many("ogl", cfgs[:1])  # compile the campaign model once, outside the timings
     base = []
     for law in LAWS:
+        simulate_many(law, cfgs[:1])  # compile (or load) the law's campaign model outside the timings
         per, _ = _per_run(law, cfgs)
         base.append(per)
         log(f"{law:>12}: {per * 1e3:8.1f} ms per run")
+    simulate_many("lcvx-mpc", cfgs[:1])  # the law's model and the compiled convex problems of this process
     per, out = _per_run("lcvx-mpc", cfgs)
     ms = np.concatenate([[s.controller_stats["solve_ms_median"], s.controller_stats["solve_ms_p99"]] for s in out])
     med, p99 = float(np.median(ms[0::2])), float(np.max(ms[1::2]))
