@@ -161,7 +161,8 @@ def compile_models(runs: Iterable[tuple[str, Config]], steps_per_period: int = D
     One model per law and :func:`model_config` (t_f and the gains are run-time parameters), one C compiler per core
     (:func:`mss_casadi.compiled.compile_functions`), so that worker processes then load the cached libraries instead
     of compiling the same one each. Continuous guidance only (a sampled flight's updating function is compiled
-    where it is first flown).
+    where it is first flown; with :data:`COMPILED_GAINS_ENV` set, nothing is compiled here: each gain set's model is
+    compiled where it is first flown, as before).
 
     Parameters
     ----------
@@ -177,6 +178,8 @@ def compile_models(runs: Iterable[tuple[str, Config]], steps_per_period: int = D
     """
     with _BUILD_LOCK:
         keys = list(dict.fromkeys((law, _model(law, cfg)) for law, cfg in runs))
+        if not _runtime(None):
+            return len(keys)
         funs = [_period(law, m, steps_per_period) for law, m in keys]
     compile_functions(funs)
     return len(keys)

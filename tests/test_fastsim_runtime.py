@@ -68,5 +68,7 @@ def test_compiled_model_key_does_not_change_with_gains_or_t_f(monkeypatch):
                          aug_osg={"phi": 2.5, "eps": 0.3, "c": 100.0, "d": 10.0})  # fmt: skip
     for law in (None, "ogl", "otalg", "mss-otalg", "aug-osg"):
         assert fastsim.model_config(changed, law) == fastsim.model_config(BASE, law)
+    runs = [("mss-otalg", BASE), ("mss-otalg", changed), ("aug-osg", BASE), ("aug-osg", changed)]
+    assert fastsim.compile_models(runs) == 2  # the sweep's models: one per law
     monkeypatch.setenv(fastsim.COMPILED_GAINS_ENV, "1")
     assert fastsim.model_config(changed) != fastsim.model_config(BASE)
