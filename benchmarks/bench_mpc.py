@@ -5,8 +5,8 @@
 Flies the first N Monte Carlo states (Table 1, seed 0; both cases, N = 10, or 3 states and the a_p = 0 case
 with ``--quick``) with the campaign integrator (:func:`mss_casadi.fastsim.simulate_many`, one process), every
 analytic law (the baseline: their mean time per run) and ``lcvx-mpc`` (the new path). Prints the time per run of
-each law, the ratio baseline / lcvx-mpc (below 1: slower), the re-plan times over all runs (median, p99, from each
-run's ``controller_stats``) and the projected wall time of a 300-state, two-case campaign on 2 cores. The target
+each law (wall and this process's CPU time), the ratio baseline / lcvx-mpc (below 1: slower), the re-plan times
+over all runs (median, p99, wall and CPU, from each run's ``controller_stats``) and the projected time of a 300-state, two-case campaign on 2 cores. The target
 ratio is the analytic laws' time per run over 2 s: a run of lcvx-mpc within 2 s keeps that campaign (600 runs of
 lcvx-mpc on 2 cores) under 10 minutes. ``bench_lcvx_mpc(quick) -> dict`` is the entry of ``run_all.py``.
 """
@@ -35,10 +35,11 @@ def _configs(n: int, cases: tuple[str, ...]) -> list:
     return [run_config(ccfg, st, case) for case in cases for st in states]
 
 
-def _per_run(law: str, cfgs: list) -> tuple[float, list]:
-    t0 = time.perf_counter()
+def _per_run(law: str, cfgs: list) -> tuple[float, float, list]:
+    """(wall time, this process's CPU time) per run [s] and the summaries."""
+    t0, c0 = time.perf_counter(), time.process_time()
     out = simulate_many(law, cfgs)
-    return (time.perf_counter() - t0) / len(cfgs), out
+    return (time.perf_counter() - t0) / len(cfgs), (time.process_time() - c0) / len(cfgs), out
 
 
 def bench_lcvx_mpc(quick: bool, n_states: int | None = None, log=print) -> dict:
@@ -57,28 +58,32 @@ def bench_lcvx_mpc(quick: bool, n_states: int | None = None, log=print) -> dict:
     -------
     dict
         ``name``, ``baseline_s`` (analytic laws' mean time per run), ``new_s`` (lcvx-mpc's), ``ratio``,
-        ``target_ratio``, and ``replan_ms_median``, ``replan_ms_p99``, ``landed``, ``runs``.
+        ``target_ratio``, and ``new_cpu_s``, ``replan_ms_median``, ``replan_ms_p99``, ``replan_cpu_ms_median``,
+        ``replan_cpu_ms_p99``, ``landed``, ``runs``.
     """
     n = n_states or (3 if quick else 10)
     cfgs = _configs(n, ("zero",) if quick else ("zero", "perturbed"))
     base = []
     for law in LAWS:
         simulate_many(law, cfgs[:1])  # compile (or load) the law's campaign model outside the timings
-        per, _ = _per_run(law, cfgs)
+        per, cpu, _ = _per_run(law, cfgs)
         base.append(per)
-        log(f"{law:>12}: {per * 1e3:8.1f} ms per run")
+        log(f"{law:>12}: {per * 1e3:8.1f} ms per run ({cpu * 1e3:.1f} ms CPU)")
     simulate_many("lcvx-mpc", cfgs[:1])  # the law's model and the compiled convex problems of this process
-    per, out = _per_run("lcvx-mpc", cfgs)
-    ms = np.concatenate([[s.controller_stats["solve_ms_median"], s.controller_stats["solve_ms_p99"]] for s in out])
-    med, p99 = float(np.median(ms[0::2])), float(np.max(ms[1::2]))
+    per, cpu, out = _per_run("lcvx-mpc", cfgs)
+    st = [s.controller_stats for s in out]
+    med, p99 = float(np.median([x["solve_ms_median"] for x in st])), float(np.max([x["solve_ms_p99"] for x in st]))
+    cmed, cp99 = float(np.median([x["cpu_ms_median"] for x in st])), float(np.max([x["cpu_ms_p99"] for x in st]))
     landed = sum(s.status == "landed" for s in out)
-    log(f"{'lcvx-mpc':>12}: {per * 1e3:8.1f} ms per run ({landed}/{len(out)} landed; re-plan median of the runs' "
-        f"medians {med:.1f} ms, largest p99 {p99:.1f} ms)")
-    log(f"projected 300 states x 2 cases on 2 cores: {600 * per / 2 / 60:.1f} min (target < 10 min)")
+    log(f"{'lcvx-mpc':>12}: {per * 1e3:8.1f} ms per run ({cpu * 1e3:.1f} ms CPU; {landed}/{len(out)} landed; re-plan: "
+        f"median of the runs' medians {med:.1f} ms wall, {cmed:.1f} ms CPU; largest p99 {p99:.1f} ms wall, "
+        f"{cp99:.1f} ms CPU)")
+    log(f"projected 300 states x 2 cases on 2 cores: {600 * per / 2 / 60:.1f} min by wall time, "
+        f"{600 * cpu / 2 / 60:.1f} min by CPU time (target < 10 min)")
     baseline = float(np.mean(base))
     return dict(name="lcvx_mpc", baseline_s=baseline, new_s=per, ratio=baseline / per,
-                target_ratio=baseline / RUN_BUDGET_S, replan_ms_median=med, replan_ms_p99=p99, landed=landed,
-                runs=len(out))
+                target_ratio=baseline / RUN_BUDGET_S, new_cpu_s=cpu, replan_ms_median=med, replan_ms_p99=p99,
+                replan_cpu_ms_median=cmed, replan_cpu_ms_p99=cp99, landed=landed, runs=len(out))
 
 
 def main(argv=None) -> int:

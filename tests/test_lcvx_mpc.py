@@ -70,6 +70,16 @@ def test_closed_loop_without_disturbance_follows_the_open_loop_optimum():
     st = s.controller_stats
     assert st["replans"] >= 90 and st["replan_failures"] == 0 and st["kept_plan"] == 0
     assert math.isfinite(st["solve_ms_median"]) and st["solve_ms_p99"] >= st["solve_ms_median"]
+    assert 0 < st["cpu_ms_median"] <= st["cpu_ms_p99"]
+
+
+def test_campaign_integrator_rows_carry_the_controller_record():
+    """The campaign integrator flies the controller too (one lane), and its summary has the run's record."""
+    from mss_casadi.fastsim import simulate_many
+
+    (s,) = simulate_many("lcvx-mpc", [Config().with_(scenario={"thrust_error": False})])
+    assert s.status == "landed" and s.controller_stats["replans"] >= 90
+    assert (simulate_many("ogl", [Config()])[0]).controller_stats is None
 
 
 def test_forced_infeasible_replan_keeps_the_last_plan_and_is_recorded():

@@ -332,6 +332,7 @@ class LCVXMPC:
         self.handover_s = math.nan
         self.first_plan_ms = math.nan
         self.solve_ms: list[float] = []
+        self.cpu_ms: list[float] = []  # process CPU time per re-plan: the compute, robust to a loaded machine
         self.events: list[tuple[float, str]] = []  # (t, "margin" | "infeasible" | "gfold" | "kept" | "terrain")
 
     # ------------------------------------------------------------------ flight
@@ -398,7 +399,7 @@ class LCVXMPC:
 
     def _replan(self, t: float, r, v, m: float, t_go: float) -> None:
         """One re-plan from the seen state; its fallbacks; its record."""
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         self.t_plan = t
         q, switch = self.plan.guess(mpc_problem(self.cfg, "none"), t, t_go, m)
         plan = None
@@ -424,6 +425,7 @@ class LCVXMPC:
         if plan is not None:
             self.plan = plan
         self.solve_ms.append((time.perf_counter() - start) * 1e3)
+        self.cpu_ms.append((time.process_time() - cpu) * 1e3)
 
     def _ceilings(self) -> list[float]:
         """The flight's ceiling so far, then up in steps of :data:`CEILING_STEP` to 1 (fractions of T_max)."""
@@ -457,15 +459,18 @@ class LCVXMPC:
             touchdown lead), ``replan_failures`` (re-plans with no plan to the site up to T_max),
             ``gfold_fallbacks`` (of those, minimum-landing-error plans flown), ``kept_plan`` (of those,
             re-plans that kept the last plan), ``terrain_replans`` (re-plans that needed the exact terrain
-            pieces), ``solve_ms_median``, ``solve_ms_p99``, ``solve_ms_max`` (per re-plan [ms]),
+            pieces), ``solve_ms_median``, ``solve_ms_p99``, ``solve_ms_max`` (wall time per re-plan [ms]),
+            ``cpu_ms_median``, ``cpu_ms_p99`` (this process's CPU time per re-plan [ms]: the same on a busy machine),
             ``first_plan_ms``, ``handover_s`` (time of the hand-over to ZEM/ZEV) and ``t_f_s`` (the plans'
             final time).
         """
         kinds = [k for _, k in self.events]
         ms = np.asarray(self.solve_ms) if self.solve_ms else np.full(1, math.nan)
+        cpu = np.asarray(self.cpu_ms) if self.cpu_ms else np.full(1, math.nan)
         return dict(replans=len(self.solve_ms), margin_releases=kinds.count("margin"), late_plans=kinds.count("late"),
                     replan_failures=kinds.count("infeasible"),
                     gfold_fallbacks=kinds.count("gfold"), kept_plan=kinds.count("kept"),
                     terrain_replans=kinds.count("terrain"), solve_ms_median=float(np.median(ms)),
                     solve_ms_p99=float(np.percentile(ms, 99)), solve_ms_max=float(np.max(ms)),
+                    cpu_ms_median=float(np.median(cpu)), cpu_ms_p99=float(np.percentile(cpu, 99)),
                     first_plan_ms=float(self.first_plan_ms), handover_s=float(self.handover_s), t_f_s=self.t_f)
