@@ -211,7 +211,7 @@ def add_tf_option(p: argparse.ArgumentParser, help: str | None = None) -> None:
     help : str or None, optional
         The option's help text (default: the final time of every run).
     """
-    p.add_argument("--tf", type=_final_time, metavar="SECONDS|auto",
+    p.add_argument("--tf", dest="t_f", type=_final_time, metavar="SECONDS|auto",  # dest: lcvx has its own --tf
                    help=help or "final time [s], or auto: chosen per initial state and law by flying the law's closed "
                                 "loop (docs/reference-and-gap.md; [scenario] t_f; default: the configuration's, 100 s)")
 
@@ -231,7 +231,7 @@ def with_tf_arg(cfg: Config, args: argparse.Namespace) -> Config:
     Config
         ``cfg`` itself without ``--tf``, else a copy with ``[scenario] t_f`` set.
     """
-    tf = getattr(args, "tf", None)
+    tf = getattr(args, "t_f", None)  # add_tf_option's (lcvx's own --tf, "free" or seconds, is args.tf)
     return cfg if tf is None else cfg.with_(scenario={"t_f": tf})
 
 

@@ -56,6 +56,8 @@ def add_parser(sub) -> None:
     p.add_argument("--store", metavar="FILE",
                    help="SQLite store of the campaign (default: the montecarlo command's, results/montecarlo-<id>.sqlite)")
     add_workers_option(p)
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="Dask scheduler address for the law runs and the references, e.g. tcp://127.0.0.1:8786")
     p.add_argument("--terrain", choices=REFERENCE_TERRAIN, default="exact",
                    help="reference terrain: exact (terrain-avoiding optimum, default) or none (terrain-free bound)")
     p.add_argument("--nodes", **count(2, 100, "intervals of the reference"), default=100, metavar="N",
@@ -93,11 +95,11 @@ def study_options(args) -> tuple[Config, dict]:
     """
     n = args.n if args.n is not None else (QUICK_N if args.quick else 300)
     base = with_vehicle_args(load_config(args.config) if args.config else Config(), args)
-    auto = args.tf == AUTO_TF or base.scenario.t_f == AUTO_TF  # adds the rows at t_f = auto
+    auto = args.t_f == AUTO_TF or base.scenario.t_f == AUTO_TF  # adds the rows at t_f = auto
     if base.scenario.t_f == AUTO_TF:  # the fixed-t_f rows (and their reference) need a number: the paper's
         base = base.with_(scenario={"t_f": 100.0})
-    if args.tf is not None and args.tf != AUTO_TF:
-        base = base.with_(scenario={"t_f": args.tf})
+    if args.t_f is not None and args.t_f != AUTO_TF:
+        base = base.with_(scenario={"t_f": args.t_f})
     solver = check_solver(args.solver)  # before the law runs, which come first
     from .montecarlo import split_values
 
@@ -122,7 +124,8 @@ def run(args) -> int:
     gcfg = gap.gap_config(base, **{k: v for k, v in options.items() if k != "auto_tf"})
     store = Path(args.store) if args.store else gap.default_store(gcfg.campaign)
     out = out_dir(args.out)
-    study = gap.run(base, **options, store=store, workers=args.workers, progress=not args.no_progress)
+    study = gap.run(base, **options, store=store, workers=args.workers, scheduler=args.scheduler,
+                    progress=not args.no_progress)
     files = gap.write(study, out, figures=not args.no_figures)
     if args.json:
         d = study.to_dict()
