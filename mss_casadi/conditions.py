@@ -271,6 +271,8 @@ class LCVXMPCOptions(Section):
     """Intervals N of every plan, in [4, 400]; the horizon shrinks with N fixed, so dt = t_go / N."""
     thrust_margin: float = 0.65
     """Fraction of ``vehicle.t_max`` the plans may use, in (0, 1]: the rest is the closed loop's reserve."""
+    free_thrust_margin: float = 0.6
+    """The same fraction for ``lcvx-mpc-free``, in (0, 1]: its shorter flight needs a larger reserve."""
     terminal_s: float = 2.0
     """Minimum horizon [s], > 0: with t_go below it the law hands over to ZEM/ZEV (eq. classical_acc)."""
     touchdown_speed_mps: float = 0.2
@@ -296,11 +298,12 @@ class LCVXMPCOptions(Section):
                                                     "must be an integer in [4, 400]; e.g. 30"))
         if self.n_nodes > 400:
             raise ConfigError(f"lcvx_mpc.n_nodes = {self.n_nodes} must be an integer in [4, 400]; e.g. 30")
-        margin = positive("lcvx_mpc.thrust_margin", self.thrust_margin)
-        if margin > 1.0:
-            raise ConfigError(f"lcvx_mpc.thrust_margin = {margin} must be in (0, 1] (a fraction of vehicle.t_max); "
-                              f"e.g. 0.65")
-        object.__setattr__(self, "thrust_margin", margin)
+        for name in ("thrust_margin", "free_thrust_margin"):
+            margin = positive(f"lcvx_mpc.{name}", getattr(self, name))
+            if margin > 1.0:
+                raise ConfigError(f"lcvx_mpc.{name} = {margin} must be in (0, 1] (a fraction of vehicle.t_max); "
+                                  f"e.g. 0.65")
+            object.__setattr__(self, name, margin)
         if not isinstance(self.solver, str) or self.solver.upper() not in MPC_SOLVERS:
             raise ConfigError(f"lcvx_mpc.solver = {self.solver!r} is unknown; choose one of {list(MPC_SOLVERS)}")
         object.__setattr__(self, "solver", self.solver.upper())

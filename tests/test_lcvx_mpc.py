@@ -128,7 +128,15 @@ def test_lcvx_mpc_section_round_trips_and_is_absent_at_its_default(tmp_path):
     assert load_config(tmp_path / "c.toml") == cfg
 
 
+def test_a_margin_below_the_thrust_floor_is_a_config_error():
+    cfg = Config().with_(vehicle={"thrust_min_n": 0.5 * 31000.0}, lcvx_mpc={"free_thrust_margin": 0.4})
+    make_controller("lcvx-mpc", cfg)  # 0.65 T_max is above the floor
+    with pytest.raises(ConfigError, match="free_thrust_margin"):
+        make_controller("lcvx-mpc-free", cfg)
+
+
 @pytest.mark.parametrize("key, value", [("replan_s", 0.0), ("thrust_margin", 1.2), ("thrust_margin", 0.0),
+                                        ("free_thrust_margin", 1.5),
                                         ("n_nodes", 3), ("n_nodes", 401), ("solver", "OSQP"), ("terminal_s", -1.0),
                                         ("tolerance", 0.1), ("touchdown_speed_mps", -0.1)])
 def test_bad_lcvx_mpc_settings_are_config_errors(key, value):

@@ -316,6 +316,10 @@ class LCVXMPC:
                               f"(lcvx-mpc-free chooses its own)")
         self.t_end = float(t_f)  # the flight ends here
         self.t_f_config = self.t_end - self.options.touchdown_lead_s  # the plans' final time
+        name = "free_thrust_margin" if self.free_tf else "thrust_margin"
+        if cfg.vehicle.thrust_min_n > getattr(self.options, name) * cfg.vehicle.t_max:
+            raise ConfigError(f"lcvx_mpc.{name} = {getattr(self.options, name)} leaves a planning ceiling below "
+                              f"vehicle.thrust_min_n = {cfg.vehicle.thrust_min_n:g} N; raise the margin")
         mpc_problem(cfg, "none")  # a bad setting is an error when the law is built, not in flight
         rate = cfg.guidance.rate_hz or self.rate_hz
         floor = TERMINAL_FLOOR_PERIODS / rate
@@ -327,7 +331,7 @@ class LCVXMPC:
         """Forget the plans and the records (called before each flight)."""
         self.plan: Plan | None = None
         self.t_f = self.t_f0 = self.t_f_config
-        self.ceiling = self.options.thrust_margin
+        self.ceiling = self.options.free_thrust_margin if self.free_tf else self.options.thrust_margin
         self.t_plan = -math.inf
         self.handover_s = math.nan
         self.first_plan_ms = math.nan
