@@ -295,6 +295,7 @@ def batch_commands(guides: list[Guide], u: int, t: float, X: np.ndarray) -> np.n
     theta = [np.column_stack([g.theta[0] for g in guides])] if g0.theta else []
     return np.asarray(mapped(t, R, V, X[STATE.m][None, :], *theta)[0], dtype=float)
 
+
 def with_controller_stats(summary, guide: Guide | None):
     """``summary`` with ``controller_stats`` from the flight's controller (:meth:`Guide.controller_stats`).
 
