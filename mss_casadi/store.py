@@ -101,7 +101,7 @@ _SCALARS = (
 _SQLITE_HEADER = b"SQLite format 3\x00"
 #: Tables other parts of mss-casadi keep in a store file (:class:`mss_casadi.gap.references.ReferenceCache`);
 #: a file of these alone is made a store when opened.
-COMPANION_TABLES = frozenset({"gap_references"})
+COMPANION_TABLES = frozenset({"gap_references", "gap_references_meta"})
 _MOVE_AWAY = "move it away and run again to start a new store there, or give another --store"
 
 

@@ -99,6 +99,7 @@ def run_gap_study(
     *,
     workers: int | None = None,
     progress: bool = True,
+    scheduler: str | None = None,
 ) -> GapStudy:
     """Run (or resume) the gap study; law runs and references are kept in ``store_path``.
 
@@ -118,6 +119,9 @@ def run_gap_study(
         default None (its default).
     progress : bool
         Show progress bars; default True.
+    scheduler : str, optional
+        A Dask scheduler address for the law runs and the references (then ``workers`` is ignored);
+        default None.
 
     Returns
     -------
@@ -127,13 +131,13 @@ def run_gap_study(
     ccfg = gcfg.campaign
     timings: dict = {}
     t0 = time.perf_counter()
-    camp = run_campaign(ccfg, store_path, workers=workers, progress=progress)
+    camp = run_campaign(ccfg, store_path, workers=workers, scheduler=scheduler, progress=progress)
     timings["law_runs_s"] = time.perf_counter() - t0
     timings["law_runs_computed"] = camp.executed
     t1 = time.perf_counter()
     states = camp.states
     refs, computed = run_references(gcfg, [(s.r0, s.v0) for s in states], store_path, workers=workers,
-                                    progress=progress)
+                                    progress=progress, scheduler=scheduler)
     timings["references_s"] = time.perf_counter() - t1
     timings["references_computed"] = computed
     t2 = time.perf_counter()

@@ -109,6 +109,8 @@ class LCVXProblem:
     fuel_tol, max_iterations : float, int
         Re-linearisation stops when the fuel changes by less than ``fuel_tol`` [kg] or after
         ``max_iterations`` solves.
+    compact_terrain : bool
+        Exact terrain's compact rows (default; :func:`~mss_casadi.lcvx.terrain.exact_constraints`).
 
     Examples
     --------
@@ -124,7 +126,7 @@ class LCVXProblem:
                  glide_slope_deg: float | None = None,
                  min_altitude: float | None = None, terrain_mode: str = "none", terrain: Terrain | None = None,
                  alpha: float | None = None, solver: str = "CLARABEL", solver_options: dict | None = None,
-                 fuel_tol: float = 1e-3, max_iterations: int = 40) -> None:
+                 fuel_tol: float = 1e-3, max_iterations: int = 40, compact_terrain: bool = True) -> None:
         self.vehicle = vehicle if vehicle is not None else Vehicle()
         self.planet = planet if planet is not None else Planet()
         if not isinstance(self.vehicle, Vehicle) or not isinstance(self.planet, Planet):
@@ -148,6 +150,7 @@ class LCVXProblem:
         self.solver_options = default_solver_options(self.solver) | dict(solver_options or {})
         self.fuel_tol = positive("fuel_tol", fuel_tol)
         self.max_iterations = integer("max_iterations", max_iterations, 1)
+        self.compact_terrain = bool(compact_terrain)
         self.m_ref = self.vehicle.m0
         self._build()
 
@@ -211,8 +214,9 @@ class LCVXProblem:
             self.terrain_lines = _terrain.convex_terrain_lines(self.terrain)
             cons += _terrain.convex_constraints(self.terrain_lines, r)
         elif self.terrain_mode == "exact":
-            params, more = _terrain.exact_constraints(r, v, n)
+            params, more = _terrain.exact_constraints(r, v, n, compact=self.compact_terrain)
             self.p_wlat, self.p_floor, self.p_hdt = params["wlat"], params["floor"], params["hdt"]
+            self.p_node_pieces = (params["wnode"], params["fnode"]) if self.compact_terrain else None
             cons += more
         return cons
 
@@ -298,15 +302,15 @@ class LCVXProblem:
 
     def solve(self, r0, v0, m0=None, tf=None, *, verify: bool = True, q_guess: np.ndarray | None = None,
               switch_nodes: tuple[int, ...] | None = None, search_switches: bool = True,
-              explain: bool = True) -> LCVXResult:
+              explain: bool = True, search_step: int | None = None) -> LCVXResult:
         """Fuel-optimal trajectory for a fixed final time ``tf`` [s].
 
         ``r0``, ``v0`` (3,): initial position [m] and velocity [m/s] (landing site at the origin, z up);
         ``m0`` [kg] (default ``vehicle.m0``). ``verify``: re-integrate with CVODES and compute the
         diagnostics. ``q_guess`` (N + 1,): ln(m / m0_vehicle) profile to expand about first (warm
         start). Exact terrain: ``switch_nodes``, initial entry nodes of the lower pieces;
-        ``search_switches``, coordinate search over them. Returns ``status == INFEASIBLE`` (with
-        ``reason``) rather than an exception when no trajectory exists. ``explain``: when the solve
+        ``search_switches``, coordinate search over them, first step ``search_step`` (default N // 50).
+        Returns ``status == INFEASIBLE`` (with ``reason``) rather than an exception when no trajectory exists. ``explain``: when the solve
         fails, compare ``tf`` with the minimum feasible final time
         (:func:`mss_casadi.lcvx.tfsearch.explain_failure`), so that a horizon too short for the
         thrust is reported as infeasible, not as a solver failure.
@@ -327,7 +331,7 @@ class LCVXProblem:
             guesses = [q_lo, np.full(self.n + 1, math.log(m0 / self.m_ref))]
         if self.terrain_mode == "exact":
             snap, status, hist, switch = _terrain.solve_exact(self, r0, v0, m0, tf, guesses, switch_nodes,
-                                                              search_switches)
+                                                              search_switches, search_step)
         else:
             snap, status, hist = self._relinearise(m0, guesses)
             switch = None
@@ -357,9 +361,9 @@ class LCVXProblem:
         return _tfsearch.min_feasible_tf(self, r0, v0, m0, tol=tol, t_start=t_start, t_cap=t_cap)
 
     def solve_free_tf(self, r0, v0, m0=None, bracket: tuple[float, float] | None = None, tol: float = 0.1,
-                      *, verify: bool = True) -> LCVXResult:
+                      *, verify: bool = True, switch_search: str = "full") -> LCVXResult:
         """Fuel optimum over the final time (:func:`mss_casadi.lcvx.tfsearch.solve_free_tf`)."""
-        return _tfsearch.solve_free_tf(self, r0, v0, m0, bracket, tol, verify=verify)
+        return _tfsearch.solve_free_tf(self, r0, v0, m0, bracket, tol, verify=verify, switch_search=switch_search)
 
     # --------------------------------------------------------------- checks
     def _check_inputs(self, r0, v0, m0, tf):

@@ -137,10 +137,18 @@ def convex_constraints(lines: list[tuple[float, float]], r) -> list:
     return cons
 
 
-def exact_constraints(r, v, n: int) -> tuple[dict, list]:
+def exact_constraints(r, v, n: int, *, compact: bool = True) -> tuple[dict, list]:
     """Each interval's control points in that interval's piece: (Parameters by name, constraints).
 
     The cvxpy Parameters: ``lateral_bound`` and ``floor`` per interval (scaled) and ``half_dt``.
+    ``compact`` (default) writes the same feasible set with fewer rows: a node ends one interval
+    and starts the next, so its two control-point constraints become one, in the intersection of
+    the two intervals' pieces (boxes ``|x|, |y| <= w``, ``z >= f``: lateral bound the smaller,
+    floor the higher; Parameters ``node_lateral_bound``, ``node_floor``, set by :func:`set_pieces`),
+    and ``|x| <= w`` is written as two linear rows instead of through cvxpy's ``abs`` (which adds a
+    variable and three rows). 2N + 1 points of 5 rows instead of 3N of 7 rows and 2 variables: the
+    same optimum (to the solver's tolerance) for about a quarter less solver time.
+    ``compact=False`` is the earlier layout (kept for comparison).
 
     Parameters
     ----------
@@ -148,18 +156,27 @@ def exact_constraints(r, v, n: int) -> tuple[dict, list]:
         Scaled positions and velocities at the nodes, shape (N + 1, 3).
     n : int
         Number of intervals N.
+    compact : bool
+        The compact layout; default True.
 
     Returns
     -------
     tuple
-        ``(params, constraints)``: the Parameters under the keys ``wlat``, ``floor``, ``hdt``, and the
-        cvxpy constraints.
+        ``(params, constraints)``: the Parameters under the keys ``wlat``, ``floor``, ``hdt`` (and, compact,
+        ``wnode``, ``fnode``), and the cvxpy constraints.
     """
     params = dict(wlat=cp.Parameter(n, nonneg=True, name="lateral_bound"), floor=cp.Parameter(n, name="floor"),
                   hdt=cp.Parameter(nonneg=True, name="half_dt"))
     cons = []
-    for pt in control_points(r, v, params["hdt"]):
-        cons += [cp.abs(pt[:, 0]) <= params["wlat"], cp.abs(pt[:, 1]) <= params["wlat"], pt[:, 2] >= params["floor"]]
+    if not compact:
+        for pt in control_points(r, v, params["hdt"]):
+            cons += [cp.abs(pt[:, 0]) <= params["wlat"], cp.abs(pt[:, 1]) <= params["wlat"], pt[:, 2] >= params["floor"]]
+        return params, cons
+    params.update(wnode=cp.Parameter(n + 1, nonneg=True, name="node_lateral_bound"),
+                  fnode=cp.Parameter(n + 1, name="node_floor"))
+    _, mid, _ = control_points(r, v, params["hdt"])
+    for pt, w, f in ((mid, params["wlat"], params["floor"]), (r, params["wnode"], params["fnode"])):
+        cons += [pt[:, 0] <= w, -pt[:, 0] <= w, pt[:, 1] <= w, -pt[:, 1] <= w, pt[:, 2] >= f]
     return params, cons
 
 
@@ -251,6 +268,12 @@ def set_pieces(prob, switch: tuple[int, ...], start: int) -> None:
         lat[bounds[i] : bounds[i + 1]], flo[bounds[i] : bounds[i + 1]] = prob.pieces[start + i]
     prob.p_wlat.value = lat / LENGTH_SCALE
     prob.p_floor.value = flo / LENGTH_SCALE
+    nodes = getattr(prob, "p_node_pieces", None)
+    if nodes is not None:  # compact layout: node k in the pieces of intervals k - 1 and k (exact_constraints)
+        wn = np.concatenate(([lat[0]], np.minimum(lat[:-1], lat[1:]), [lat[-1]]))
+        fn = np.concatenate(([flo[0]], np.maximum(flo[:-1], flo[1:]), [flo[-1]]))
+        nodes[0].value = wn / LENGTH_SCALE
+        nodes[1].value = fn / LENGTH_SCALE
 
 
 def _clip_switch(n: int, sw) -> tuple[int, ...]:
@@ -267,7 +290,7 @@ def _fuel_of(entry) -> float:
     return hist[-1] if snap is not None else math.inf
 
 
-def solve_exact(prob, r0, v0, m0, tf, guesses, switch0, search):
+def solve_exact(prob, r0, v0, m0, tf, guesses, switch0, search, step0=None):
     """Exact terrain: (snapshot, status, fuel history, entry nodes) of the best piece assignment found.
 
     Candidates: ``switch0`` (a neighbouring solution's), else the assignments read
@@ -287,6 +310,11 @@ def solve_exact(prob, r0, v0, m0, tf, guesses, switch0, search):
         A neighbouring solution's entry nodes.
     search : bool
         Run the coordinate search.
+    step0 : int, optional
+        Its first step from ``switch0``; default N // 50 (at least 1). 1 moves one entry node by one
+        interval at a time while the fuel falls: from a nearby final time's entries (the final-time
+        search's warm start) that needs about half the solves of N // 50 and ends at the same entries
+        in the states checked (docs/performance.md).
 
     Returns
     -------
@@ -325,7 +353,7 @@ def solve_exact(prob, r0, v0, m0, tf, guesses, switch0, search):
     if best is None:
         return None, cp.INFEASIBLE, [], None
     if search:
-        step = max(1, prob.n // 16) if switch0 is None else max(1, prob.n // 50)
+        step = max(1, prob.n // 16) if switch0 is None else max(1, int(step0 or prob.n // 50))
         best_sw, best = _coordinate_search(prob.n, evaluate, cache, best_sw, best, guesses, nfree, step)
     set_pieces(prob, best_sw, start)
     return best[0], best[1], best[2], best_sw
@@ -398,6 +426,6 @@ def twin(prob, mode: str):
                            glide_slope_deg=prob.glide_slope_deg, min_altitude=prob.min_altitude,
                            terrain_mode=mode, terrain=prob.terrain, alpha=prob.alpha, solver=prob.solver,
                            solver_options=prob.solver_options, fuel_tol=prob.fuel_tol,
-                           max_iterations=prob.max_iterations)
+                           max_iterations=prob.max_iterations, compact_terrain=prob.compact_terrain)
         twins[mode] = other
     return other

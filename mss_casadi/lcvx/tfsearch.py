@@ -24,9 +24,11 @@ from .common import SOLVED, array
 from .result import LCVXResult
 from .terrain import solve_exact
 
-__all__ = ["is_feasible", "min_feasible_tf", "solve_free_tf", "explain_failure"]
+__all__ = ["SWITCH_SEARCHES", "is_feasible", "min_feasible_tf", "solve_free_tf", "explain_failure"]
 
 _INVPHI = (math.sqrt(5.0) - 1.0) / 2.0
+#: Entry-node searches of the exact terrain inside :func:`solve_free_tf` (its ``switch_search``).
+SWITCH_SEARCHES = ("full", "warm")
 
 
 def is_feasible(prob, r0, v0, m0, tf, *, max_burn_only: bool = False) -> bool:
@@ -149,8 +151,38 @@ def _golden(f: Callable[[float], float], a: float, b: float, tol: float, extend:
     return a, b
 
 
+def _neighbours(evals: dict, tf: float):
+    """The solved final times nearest to ``tf`` below and above it (None where there is none)."""
+    ok = [rr for rr in evals.values() if rr.ok]
+    below = max((rr for rr in ok if rr.tf_s < tf), key=lambda rr: rr.tf_s, default=None)
+    above = min((rr for rr in ok if rr.tf_s > tf), key=lambda rr: rr.tf_s, default=None)
+    return below, above
+
+
+def _fuel_at(prob, r0, v0, m0, evals: dict, warm: bool) -> Callable[[float], float]:
+    """The search's objective: fuel at t_f (infinite where infeasible), each solve kept in ``evals``, warm
+    started from the nearest solved time (its mass profile and entry nodes; ``warm``: solve_free_tf)."""
+    def f(tf):
+        if tf not in evals:
+            near = min(evals.values(), key=lambda rr: abs(rr.tf_s - tf), default=None)
+            qg = sw = None
+            if near is not None and near.ok:
+                qg = np.log(near.m / prob.m_ref)
+                sw = near.switch_nodes
+            search = True
+            if warm:
+                below, above = _neighbours(evals, tf)
+                search = below is None or above is None or below.switch_nodes != above.switch_nodes
+            evals[tf] = prob.solve(r0, v0, m0, tf, verify=False, q_guess=qg, switch_nodes=sw, explain=False,
+                                   search_switches=search or sw is None, search_step=1 if warm else None)
+        rr = evals[tf]
+        return rr.fuel_used_kg if rr.ok else math.inf
+
+    return f
+
+
 def solve_free_tf(prob, r0, v0, m0=None, bracket: tuple[float, float] | None = None, tol: float = 0.1,
-                  *, verify: bool = True) -> LCVXResult:
+                  *, verify: bool = True, switch_search: str = "full") -> LCVXResult:
     """Fuel-optimal trajectory with the final time chosen by golden-section search.
 
     ``bracket`` (s, s), default ``[t_f,min, max(2 t_f,min, t_f,min + 30)]`` with
@@ -174,6 +206,15 @@ def solve_free_tf(prob, r0, v0, m0=None, bracket: tuple[float, float] | None = N
     verify : bool
         Re-integrate the final solution with CVODES (:func:`~mss_casadi.lcvx.verify.verify_solution`);
         default True.
+    switch_search : {"full", "warm"}
+        Exact terrain only. ``"full"`` (default): at every final time a coordinate search over the entry
+        nodes from the nearest solved time's, first step N // 50, and again at the best time. ``"warm"``:
+        where the solved times just below and just above share their entry nodes, they are taken
+        without a search (the best entries are piecewise constant in t_f, so a time between two
+        that agree has them too, up to a change and back inside the interval); elsewhere the search
+        from step 1; at the best time its own entries, re-linearised without a new search. Fewer
+        convex solves where the fuel is flat near the optimum (docs/performance.md gives the count
+        and the values against ``"full"``).
 
     Returns
     -------
@@ -188,6 +229,9 @@ def solve_free_tf(prob, r0, v0, m0=None, bracket: tuple[float, float] | None = N
     """
     r0, v0, m0, _ = prob._check_inputs(r0, v0, m0, None)
     tol = positive("tol", tol)
+    if switch_search not in SWITCH_SEARCHES:
+        raise ConfigError(f"switch_search = {switch_search!r} is unknown; choose one of {list(SWITCH_SEARCHES)}")
+    warm = switch_search == "warm" and prob.terrain_mode == "exact"
     t0 = time.perf_counter()
     tf_min = math.nan
     fail = dict(status=INFEASIBLE, solver=prob.solver, terrain_mode=prob.terrain_mode)
@@ -205,25 +249,14 @@ def solve_free_tf(prob, r0, v0, m0=None, bracket: tuple[float, float] | None = N
         if a <= 0:
             raise ConfigError(f"bracket = {bracket!r} must be two positive times [s]")
     evals: dict[float, LCVXResult] = {}
-
-    def f(tf):
-        if tf not in evals:
-            near = min(evals.values(), key=lambda rr: abs(rr.tf_s - tf), default=None)
-            qg = sw = None
-            if near is not None and near.ok:
-                qg = np.log(near.m / prob.m_ref)
-                sw = near.switch_nodes
-            evals[tf] = prob.solve(r0, v0, m0, tf, verify=False, q_guess=qg, switch_nodes=sw, explain=False)
-        rr = evals[tf]
-        return rr.fuel_used_kg if rr.ok else math.inf
-
+    f = _fuel_at(prob, r0, v0, m0, evals, warm)
     a, b = _golden(f, a, b, tol, extend=bracket is None)
     feasible = [rr for rr in evals.values() if rr.ok]
     if not feasible:
         return LCVXResult(reason=f"no feasible final time found in the bracket [{a:g}, {b:g}] s", **fail)
     best = min(feasible, key=lambda rr: rr.fuel_used_kg)
     res = prob.solve(r0, v0, m0, best.tf_s, verify=verify, q_guess=np.log(best.m / prob.m_ref),
-                     switch_nodes=best.switch_nodes)
+                     switch_nodes=best.switch_nodes, search_switches=not (warm and best.switch_nodes is not None))
     res.tf_search = dict(tf_min_s=tf_min, bracket=[a, b],
                          evaluations=sorted((float(k), v.fuel_used_kg if v.ok else None) for k, v in evals.items()))
     res.solve_time_s = time.perf_counter() - t0

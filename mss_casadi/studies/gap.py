@@ -107,6 +107,7 @@ def run(
     solver: str = "CLARABEL",
     laws: Sequence[str] | None = None,
     auto_tf: bool = False,
+    scheduler: str | None = None,
 ) -> GapStudy:
     """Run (or resume) the gap study of ``cfg`` over ``n`` Monte Carlo states and the nominal state.
 
@@ -138,6 +139,8 @@ def run(
     auto_tf : bool, optional
         Also run every law at ``t_f = "auto"`` (:func:`mss_casadi.gap.autorows.run_auto_rows`: rows
         ``<law>@auto``, the nominal fuel-against-t_f curves); default False.
+    scheduler : str or None, optional
+        A Dask scheduler address for the law runs and the references (then ``workers`` is ignored).
 
     Returns
     -------
@@ -151,7 +154,7 @@ def run(
     """
     gcfg = gap_config(cfg, n=n, seed=seed, dispersion=dispersion, terrain=terrain, n_nodes=n_nodes, solver=solver,
                       laws=laws)
-    result = run_gap_study(gcfg, store, workers=workers, progress=progress)
+    result = run_gap_study(gcfg, store, workers=workers, progress=progress, scheduler=scheduler)
     return run_auto_rows(result, store, workers=workers, progress=progress) if auto_tf else result
 
 
