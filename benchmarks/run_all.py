@@ -5,7 +5,9 @@
 Each benchmark is a function ``bench_<name>(quick) -> dict`` of a script in this folder; it times the new path and
 the path it replaces (kept callable for that, or the numpy + solve_ivp baseline) in the same process, so the ratio
 is robust to a noisy machine while the absolute times are not. Printed per benchmark: the baseline's and the new
-path's time, their ratio (baseline / new: above 1 is faster) and the target ratio of the performance issue.
+path's time, their ratio (baseline / new: above 1 is faster) and the target ratio of the performance issue
+(``lcvx_mpc``: the analytic laws' time per run over lcvx-mpc's; its target is the ratio at which a 300-state,
+two-case campaign fits in 10 minutes on 2 cores).
 ``--json`` prints a list of objects with ``name``, ``baseline_s``, ``new_s``, ``ratio``, ``target_ratio`` (and
 ``met``). ``--quick`` uses small inputs and skips ``reproduce_full`` (a full reproduction, twice). Exit status 1 if
 a benchmark fails to run; a missed target is reported, not an error.
@@ -30,6 +32,7 @@ BENCHMARKS = (
     ("sweep_runtime_gains", "bench_sweep", "bench_sweep_runtime_gains"),
     ("gap_parallel", "bench_gap", "bench_gap_parallel"),
     ("reproduce_full", "bench_gap", "bench_reproduce_full"),
+    ("lcvx_mpc", "bench_mpc", "bench_lcvx_mpc"),  # issue 13: time per run of lcvx-mpc against the analytic laws
 )
 SKIPPED_WHEN_QUICK = {"reproduce_full"}
 

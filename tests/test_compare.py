@@ -98,6 +98,7 @@ def test_surface_time_definition(nominal):
     assert max(axes.values()) <= t  # all axes inside at t means each got there by t
 
 
+@pytest.mark.slow  # eps = 1e-9 makes aug. OSG's sat a sign: CVODES crawls through the chatter (minutes)
 def test_surface_time_nan_when_never_reached():
     comp = compare_laws(Config().with_(aug_osg={"eps": 1e-9}), laws=("aug-osg",))
     assert math.isnan(comp.surface_time_s)
