@@ -142,3 +142,47 @@ def test_a_margin_below_the_thrust_floor_is_a_config_error():
 def test_bad_lcvx_mpc_settings_are_config_errors(key, value):
     with pytest.raises(ConfigError, match=f"lcvx_mpc.{key}"):
         Config().with_(lcvx_mpc={key: value})
+
+
+#: Fields of a summary and of its controller_stats that are timings (they differ between any two runs).
+TIMING_FIELDS = ("wall_time_s", "solve_ms_median", "solve_ms_p99", "solve_ms_max", "cpu_ms_median", "cpu_ms_p99",
+                 "first_plan_ms")
+
+
+def _without_timings(s) -> dict:
+    import dataclasses
+
+    d = dataclasses.asdict(s)
+    d["controller_stats"] = {k: v for k, v in d["controller_stats"].items() if k not in TIMING_FIELDS}
+    return {k: v for k, v in d.items() if k not in TIMING_FIELDS}
+
+
+def test_a_flight_gives_the_same_bits_after_another_flight_in_the_process():
+    """Fly A, then B (perturbed, other seed), then A again in one process: the two A summaries are equal bit for bit
+    but for the timings. Before the fix the compiled problems shared by the process's controllers kept Clarabel's
+    solver object (cvxpy's warm_start), whose scaling came from the first data it saw: A's fuel differed in the
+    7th digit (345.125919 / 345.125963 kg) and its final position in the 4th."""
+    from mss_casadi.fastsim import simulate_many
+
+    a = Config()
+    b = Config().with_(scenario={"perturbation": True, "seed": 7})
+    (a1,) = simulate_many("lcvx-mpc", [a])
+    simulate_many("lcvx-mpc", [b])
+    (a2,) = simulate_many("lcvx-mpc", [a])
+    assert a1.status == "landed"
+    assert _without_timings(a1) == _without_timings(a2)
+
+
+def test_terrain_twins_follow_the_problems_current_ceiling_and_target():
+    """The exact-terrain problem's terrain-free / convex twins (its candidate entry nodes) are compiled once per
+    process: they must take the ceiling and target of the current solve, not those of the flight that built them."""
+    from mss_casadi.lcvx.mpc import mpc_problem
+    from mss_casadi.lcvx.terrain import twin
+
+    cfg = Config()
+    prob = mpc_problem(cfg, "exact", "reference", ceiling=0.9)
+    tw = twin(prob, "none")
+    prob = mpc_problem(cfg, "exact", "reference", ceiling=0.7)
+    assert twin(prob, "none") is tw and tw.rho2 == prob.rho2 == 0.7 * cfg.vehicle.t_max
+    np.testing.assert_array_equal(tw.p_rf.value, prob.p_rf.value)
+    np.testing.assert_array_equal(tw.p_vf.value, prob.p_vf.value)

@@ -121,6 +121,8 @@ class LCVXProblem:
     'optimal'
     """
 
+    reuse_solver = True  #: keep the solver object between solves (cvxpy warm_start); lcvx.mpc sets False (its docstring)
+
     def __init__(self, vehicle: Vehicle | None = None, planet: Planet | None = None, *, n_nodes: int = 100,
                  rho1: float | None = None, rho2: float | None = None, pointing_deg: float | None = None,
                  glide_slope_deg: float | None = None,
@@ -264,7 +266,7 @@ class LCVXProblem:
         try:
             with warnings.catch_warnings():  # "optimal_inaccurate" is reported in the result instead
                 warnings.simplefilter("ignore", UserWarning)
-                self.problem.solve(solver=self.solver, warm_start=True, **self.solver_options)
+                self.problem.solve(solver=self.solver, warm_start=self.reuse_solver, **self.solver_options)
         except cp.error.SolverError as exc:
             return f"{SOLVER_ERROR}: {exc}"
         return self.problem.status
@@ -305,15 +307,14 @@ class LCVXProblem:
               explain: bool = True, search_step: int | None = None) -> LCVXResult:
         """Fuel-optimal trajectory for a fixed final time ``tf`` [s].
 
-        ``r0``, ``v0`` (3,): initial position [m] and velocity [m/s] (landing site at the origin, z up);
-        ``m0`` [kg] (default ``vehicle.m0``). ``verify``: re-integrate with CVODES and compute the
-        diagnostics. ``q_guess`` (N + 1,): ln(m / m0_vehicle) profile to expand about first (warm
-        start). Exact terrain: ``switch_nodes``, initial entry nodes of the lower pieces;
-        ``search_switches``, coordinate search over them, first step ``search_step`` (default N // 50).
-        Returns ``status == INFEASIBLE`` (with ``reason``) rather than an exception when no trajectory exists. ``explain``: when the solve
-        fails, compare ``tf`` with the minimum feasible final time
-        (:func:`mss_casadi.lcvx.tfsearch.explain_failure`), so that a horizon too short for the
-        thrust is reported as infeasible, not as a solver failure.
+        ``r0``, ``v0`` (3,): initial position [m] and velocity [m/s] (landing site at the origin, z up); ``m0``
+        [kg] (default ``vehicle.m0``). ``verify``: re-integrate with CVODES and compute the diagnostics.
+        ``q_guess`` (N + 1,): ln(m / m0_vehicle) profile to expand about first (warm start). Exact terrain:
+        ``switch_nodes``, initial entry nodes of the lower pieces; ``search_switches``, coordinate search over
+        them, first step ``search_step`` (default N // 50). Returns ``status == INFEASIBLE`` (with ``reason``)
+        rather than an exception when no trajectory exists. ``explain``: when the solve fails, compare ``tf``
+        with the minimum feasible final time (:func:`mss_casadi.lcvx.tfsearch.explain_failure`), so that a
+        horizon too short for the thrust is reported as infeasible, not as a solver failure.
         """
         if tf is None:
             raise ConfigError("tf is required for solve(); use solve_free_tf() for a free final time")

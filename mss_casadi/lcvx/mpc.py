@@ -22,6 +22,12 @@ each choice are in docs/lcvx-mpc.md.
   re-plan is recorded (:meth:`LCVXMPC.stats`).
 * **Free final time** (``lcvx-mpc-free``): the first plan optimises t_f by golden section
   (:func:`mss_casadi.lcvx.tfsearch.solve_free_tf`); the horizon then shrinks to that t_f.
+* **Reproducible.** The compiled problems are shared by the process's controllers, so every solve sets all
+  their Parameters, the terrain twins take the current ceiling and target (:func:`~mss_casadi.lcvx.terrain.twin`),
+  and no solver object is kept between solves (``LCVXProblem.reuse_solver = False``: Clarabel's data update keeps
+  the scaling of the first data it saw, so a flight's last digits depended on the flights before it in the
+  process). A flight's summary depends only on its inputs; only its timings (``solve_ms_*``, ``cpu_ms_*``,
+  ``first_plan_ms``) differ between runs, and no decision depends on them.
 """
 
 from __future__ import annotations
@@ -57,7 +63,7 @@ CEILING_STEP = 0.05
 #: flight's end ``scenario.t_f``.
 LATEST_BEFORE_END_S = 0.3
 
-_PROBLEMS: dict = {}  # compiled problems of this process, shared by its controllers (one flight at a time each)
+_PROBLEMS: dict = {}  # compiled problems of this process, shared by its controllers (module docstring)
 
 
 def mpc_problem(cfg: Config, terrain_mode: str, quality: str = "replan", ceiling: float | None = None) -> LCVXProblem:
@@ -96,6 +102,7 @@ def mpc_problem(cfg: Config, terrain_mode: str, quality: str = "replan", ceiling
         prob = LCVXProblem(cfg.vehicle, cfg.planet, n_nodes=o.n_nodes, rho2=rho2, terrain_mode=terrain_mode,
                            terrain=cfg.terrain, solver=o.solver, solver_options=options,
                            max_iterations=1 if fast else 40)
+        prob.reuse_solver = False  # each solve from its own data: a flight's bits do not depend on earlier flights
         _PROBLEMS[key] = prob
     prob.rho2 = rho2  # read by its _set_state and _set_expansion at every solve
     set_target(prob, *touchdown_target(cfg))
@@ -243,7 +250,7 @@ def landing_error_plan(prob: LCVXProblem, r, v, m: float, t_go: float, t: float,
     problem = _landing_error_problem(prob)
     set_target(prob, r_f, v_f)
     try:
-        problem.solve(solver=prob.solver, **prob.solver_options)
+        problem.solve(solver=prob.solver, warm_start=False, **prob.solver_options)
     except cp.error.SolverError:
         return None
     if problem.status not in SOLVED:

@@ -404,7 +404,11 @@ def _twin_assignments(prob, r0, v0, m0, tf, start, nfree):
 
 
 def twin(prob, mode: str):
-    """The same problem with another terrain variant (cached on ``prob``).
+    """The same problem with another terrain variant (cached on ``prob``), with ``prob``'s current settings.
+
+    The twin is compiled once; at every call it takes ``prob``'s current thrust ceiling ``rho2`` and final
+    state (``p_rf``, ``p_vf``), which a caller may change between solves (:mod:`mss_casadi.lcvx.mpc`), so that
+    its solutions do not depend on the settings ``prob`` had when the twin was first built.
 
     Parameters
     ----------
@@ -428,4 +432,6 @@ def twin(prob, mode: str):
                            solver_options=prob.solver_options, fuel_tol=prob.fuel_tol,
                            max_iterations=prob.max_iterations, compact_terrain=prob.compact_terrain)
         twins[mode] = other
+    other.rho2, other.reuse_solver = prob.rho2, prob.reuse_solver  # rho2: read by its _set_state, _set_expansion
+    other.p_rf.value, other.p_vf.value = prob.p_rf.value, prob.p_vf.value
     return other
