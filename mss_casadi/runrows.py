@@ -9,6 +9,9 @@ of the campaign integrator, or the row of a run that raised.
 
 from __future__ import annotations
 
+import json
+import math
+
 import numpy as np
 
 from .autotf import resolve_tf
@@ -19,7 +22,7 @@ from .status import FAILED
 
 # ``CampaignConfig`` (mss_casadi.campaign, which imports this module) is named in annotations only.
 
-__all__ = ["run_seed", "run_config", "summary_row", "failed_row"]
+__all__ = ["run_seed", "run_config", "summary_row", "failed_row", "controller_record"]
 
 
 def run_seed(campaign_seed: int, index: int) -> int:
@@ -124,7 +127,29 @@ def summary_row(ccfg: CampaignConfig, law: str, case: str, state: InitialState, 
         "max_thrust_tilt_deg": s.max_thrust_tilt_deg,
         "wall_time_s": s.wall_time_s,
         "t_f_s": s.t_f_s,
+        "controller_stats": controller_record(s.controller_stats),
     }
+
+
+def controller_record(stats: dict | None) -> str | None:
+    """A run's controller record (``Summary.controller_stats``) as the row's JSON text; None without one.
+
+    Strict JSON (keys sorted): a non-finite number is ``null`` (e.g. ``handover_s`` of a flight that never
+    handed over), so SQLite's JSON functions read the stored column.
+
+    Parameters
+    ----------
+    stats : dict or None
+        The record, JSON-safe values (numbers, strings, booleans).
+
+    Returns
+    -------
+    str or None
+    """
+    if stats is None:
+        return None
+    clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in stats.items()}
+    return json.dumps(clean, sort_keys=True, allow_nan=False)
 
 
 #: Result columns that a failed run has as NaN, in row order (the final state is a 3-vector).
@@ -165,4 +190,5 @@ def failed_row(ccfg: CampaignConfig, law: str, case: str, state: InitialState, r
         "max_thrust_tilt_deg": _NAN,
         "wall_time_s": wall,
         "t_f_s": _NAN,
+        "controller_stats": None,
     }

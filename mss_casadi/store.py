@@ -55,13 +55,13 @@ from .errors import ConfigError
 
 __all__ = ["RunStore", "RUN_COLUMNS", "REJECTION_COLUMNS", "ROW_KEYS", "SCHEMA_VERSION", "MULTI_OWNER"]
 
-SCHEMA_VERSION = 3  # 2: min_thrust_n, max_thrust_tilt_deg (thrust limits, issue 12); 3: t_f_s (t_f = "auto")
+SCHEMA_VERSION = 3  # 2: min_thrust_n, max_thrust_tilt_deg (thrust limits, issue 12); 3: t_f_s, controller_stats
 #: Owner tag in the ``meta`` table of a file of several campaigns (``RunStore(..., multi=True)``).
 MULTI_OWNER = "sweep"
 #: Seconds after which a claim of a process on another host counts as void (one host is the rule).
 FOREIGN_CLAIM_S = 600.0
 
-_R, _I, _T = "REAL", "INTEGER NOT NULL", "TEXT NOT NULL"
+_R, _I, _T, _J = "REAL", "INTEGER NOT NULL", "TEXT NOT NULL", "TEXT"  # _J: JSON text or NULL
 #: (column, SQL type) of the runs table, in order.
 RUN_COLUMNS = (
     ("campaign_id", _T), ("law", _T), ("case_name", _T), ("idx", _I), ("seed", _I),
@@ -69,7 +69,7 @@ RUN_COLUMNS = (
     ("fuel_used_kg", _R), ("touchdown_time_s", _R), ("xf", _R), ("yf", _R), ("zf", _R), ("vxf", _R), ("vyf", _R),
     ("vzf", _R), ("miss_distance_m", _R), ("horizontal_miss_m", _R), ("min_terrain_clearance_m", _R),
     ("min_step_clearance_m", _R), ("terrain_violated", _I), ("peak_thrust_n", _R), ("min_thrust_n", _R),
-    ("max_thrust_tilt_deg", _R), ("wall_time_s", _R), ("t_f_s", _R),
+    ("max_thrust_tilt_deg", _R), ("wall_time_s", _R), ("t_f_s", _R), ("controller_stats", _J),
 )  # fmt: skip
 #: (column, SQL type) of the rejected_draws table, in order.
 REJECTION_COLUMNS = (
@@ -83,7 +83,7 @@ ROW_KEYS = (
     "campaign_id", "law", "case", "idx", "seed", "r0", "v0", "status", "reason", "fuel_used_kg",
     "touchdown_time_s", "final_position_m", "final_velocity_mps", "miss_distance_m", "horizontal_miss_m",
     "min_terrain_clearance_m", "min_step_clearance_m", "terrain_violated", "peak_thrust_n", "min_thrust_n",
-    "max_thrust_tilt_deg", "wall_time_s", "t_f_s",
+    "max_thrust_tilt_deg", "wall_time_s", "t_f_s", "controller_stats",
 )  # fmt: skip
 _SCALARS = (
     "fuel_used_kg",
@@ -124,7 +124,7 @@ def _flatten(row: dict) -> tuple:
         "reason": row["reason"] or "",
         "xf": rf[0], "yf": rf[1], "zf": rf[2],
         "vxf": vf[0], "vyf": vf[1], "vzf": vf[2],
-        "terrain_violated": int(bool(row["terrain_violated"])),
+        "terrain_violated": int(bool(row["terrain_violated"])), "controller_stats": row.get("controller_stats"),
     }  # fmt: skip
     for k in _SCALARS:  # a row without the final time flown (t_f_s, schema 3) stores NULL
         flat[k] = float(row[k] if k != "t_f_s" else row.get(k, math.nan))
@@ -202,6 +202,8 @@ def _wrong_type(column: str, sql_type: str) -> str:
     """SQL true where a cell of ``column`` has a storage class its declared type does not allow."""
     if sql_type.startswith("REAL"):
         return f"typeof({column}) IN ('text', 'blob')"
+    if sql_type == _J:
+        return f"typeof({column}) IN ('integer', 'real', 'blob')"
     return f"typeof({column}) != '{sql_type.split()[0].lower()}'"  # INTEGER / TEXT NOT NULL
 
 

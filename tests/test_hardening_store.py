@@ -42,7 +42,7 @@ def _row(idx, law="ogl", case="zero"):
         "final_velocity_mps": [0.01, 0.02, -0.7], "miss_distance_m": 0.05, "horizontal_miss_m": 2e-3,
         "min_terrain_clearance_m": 0.05, "min_step_clearance_m": math.inf, "terrain_violated": False,
         "peak_thrust_n": 31000.0, "min_thrust_n": 5200.0, "max_thrust_tilt_deg": 37.5, "wall_time_s": 0.01,
-        "t_f_s": 100.0,
+        "t_f_s": 100.0, "controller_stats": None,
     }  # fmt: skip
 
 
@@ -80,6 +80,8 @@ DAMAGE = {
     "dropped-runs-table": (lambda p: _sql(p, "DROP TABLE runs"), r"table runs is missing"),
     "non-numeric-cell": (lambda p: _sql(p, "UPDATE runs SET fuel_used_kg = 'abc' WHERE idx = 3 AND law = 'ogl'"),
                          r"cells of the wrong type in table runs: 1 in column fuel_used_kg"),
+    "blob-controller-record": (lambda p: _sql(p, "UPDATE runs SET controller_stats = X'00ff' WHERE idx = 4"),
+                               r"cells of the wrong type in table runs: 4 in column controller_stats"),
     "zero-bytes": (lambda p: p.write_bytes(b""), r"is empty \(0 bytes\).*delete it"),
     "not-sqlite": (lambda p: p.write_text("not sqlite at all, " * 100), r"is not a SQLite database"),
 }  # fmt: skip

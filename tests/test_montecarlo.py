@@ -469,3 +469,57 @@ def test_study_script_writes_both_readings(tmp_path, monkeypatch, capsys):
     assert len(list((tmp_path / "results").glob("montecarlo-*.sqlite"))) == 2
     for folder in (tmp_path / "fig", tmp_path / "fig" / "dispersion-variance"):
         assert (folder / "montecarlo_table2.md").exists() and (folder / "landingDispersion_aP.png").exists()
+
+
+def _record(**times):
+    from mss_casadi.runrows import controller_record
+
+    return controller_record({"replans": 10, "replan_failures": 0, "gfold_fallbacks": 0, "kept_plan": 0,
+                              "margin_releases": 1, "terrain_replans": 0, **times})
+
+
+def test_controller_statistics_sum_the_counts_and_summarise_the_times():
+    """Hand-computed: medians of the runs' medians, numpy's linear 99th percentile of the runs' p99
+    (10, 20, 30: 20 + 0.98 * 10 = 29.8); a run without re-plans (NaN times: null) counts but has no time."""
+    from mss_casadi.controllerstats import controller_statistics, controller_table_markdown
+
+    rows = [{"law": "lcvx-mpc", "case": "zero", "controller_stats": _record(solve_ms_median=m, solve_ms_p99=p,
+                                                                             cpu_ms_median=m / 2, cpu_ms_p99=p / 2)}
+            for m, p in ((1.0, 10.0), (2.0, 20.0), (4.0, 30.0))]
+    rows[1]["controller_stats"] = rows[1]["controller_stats"].replace('"replan_failures": 0', '"replan_failures": 2')
+    rows.append({"law": "lcvx-mpc", "case": "zero", "controller_stats": _record(solve_ms_median=math.nan)})
+    rows.append({"law": "ogl", "case": "zero", "controller_stats": None})
+    c = controller_statistics(rows)
+    assert list(c) == ["zero"] and list(c["zero"]) == ["lcvx-mpc"]
+    s = c["zero"]["lcvx-mpc"]
+    assert (s["runs"], s["replans"], s["replan_failures"], s["runs_with_failures"], s["margin_releases"]) == (4, 40, 2, 1, 4)
+    assert s["solve_ms_median"] == 2.0 and s["cpu_ms_median"] == 1.0
+    assert s["solve_ms_p99"] == pytest.approx(29.8) and s["cpu_ms_p99"] == pytest.approx(14.9)
+    assert "| LCVX-MPC | zero | 4 | 40 | 2 (1) | 0 | 0 | 2 | 29.8 | 1 | 14.9 |" in controller_table_markdown(
+        c, {"lcvx-mpc": "LCVX-MPC"})
+    assert controller_statistics(rows[-1:]) == {} and controller_table_markdown({}) == ""
+
+
+def test_a_controller_law_campaign_stores_its_records_and_reports_them(tmp_path):
+    """One lcvx-mpc run beside OGL (fast integrator, in process): the row carries the flight's record; the study
+    writes controller_table.md and a report section, the same from the rows and streamed from the store."""
+    from mss_casadi.guidance import law_labels
+    from mss_casadi.studies import montecarlo as study
+
+    store = tmp_path / "mpc.sqlite"
+    res = study.run(n=1, seed=0, laws=("ogl", "lcvx-mpc"), cases=("zero",), store=store, workers=0)
+    (row,) = [r for r in res.campaign.rows if r["law"] == "lcvx-mpc"]
+    rec = json.loads(row["controller_stats"])
+    assert rec["replans"] >= 50 and [r["controller_stats"] for r in res.campaign.rows if r["law"] == "ogl"] == [None]
+    s = res.controller["zero"]["lcvx-mpc"]
+    assert list(res.controller["zero"]) == ["lcvx-mpc"] and s["runs"] == 1
+    assert s["replans"] == rec["replans"] and s["solve_ms_median"] == rec["solve_ms_median"]
+    streamed = study.run(n=1, seed=0, laws=("ogl", "lcvx-mpc"), cases=("zero",), store=store, workers=0,
+                         keep_rows=False)
+    assert streamed.campaign.executed == 0 and streamed.controller == res.controller
+    files = study.write(res, tmp_path / "out", figures=False)
+    table = (tmp_path / "out" / "controller_table.md").read_text()
+    assert tmp_path / "out" / "controller_table.md" in files
+    assert f"| {law_labels()['lcvx-mpc']} | zero | 1 | {rec['replans']} |" in table
+    assert "## Re-plans of the controller laws" in study.report(res)
+    assert res.to_dict()["controller_statistics"] == res.controller

@@ -1,5 +1,6 @@
 """The SQLite run store: exact round trip, campaign identity, rejections."""
 
+import json
 import math
 
 import pytest
@@ -36,6 +37,7 @@ def _row(idx, law="ogl", case="zero", status="landed", **over):
         "max_thrust_tilt_deg": 37.5,
         "wall_time_s": 0.01,
         "t_f_s": 47.25,
+        "controller_stats": None,
     }
     row.update(over)
     return row
@@ -53,6 +55,27 @@ def test_round_trip_is_exact_with_nan_and_inf(tmp_path):
     assert repr(back[2]) == repr(rows[1])
     assert back[0]["reason"] == "RuntimeError: boom" and back[0]["terrain_violated"] is True
     assert math.isnan(back[2]["touchdown_time_s"]) and back[1]["min_step_clearance_m"] == math.inf
+
+
+def test_the_controller_record_is_stored_and_read_back(tmp_path):
+    """A controller law's record (JSON text of runrows.controller_record) round-trips; NULL for a law without one."""
+    from mss_casadi.runrows import controller_record
+    from mss_casadi.store import RUN_COLUMNS
+
+    assert RUN_COLUMNS[-1] == ("controller_stats", "TEXT")
+    record = controller_record({"replans": 97, "replan_failures": 1, "solve_ms_median": 1.0 / 3.0,
+                                "handover_s": math.nan, "t_f_s": 99.0})
+    assert json.loads(record) == {"replans": 97, "replan_failures": 1, "solve_ms_median": 1.0 / 3.0,
+                                  "handover_s": None, "t_f_s": 99.0}  # strict JSON: NaN is null
+    rows = [_row(0, law="lcvx-mpc", controller_stats=record), _row(0)]
+    with RunStore(tmp_path / "r.sqlite", CC) as st:
+        st.add_rows(rows)
+        # SQLite's JSON functions read the column (strict JSON)
+        assert st.db.execute("SELECT json_extract(controller_stats, '$.replans') FROM runs "
+                             "WHERE law = 'lcvx-mpc'").fetchone() == (97,)
+    with RunStore(tmp_path / "r.sqlite", CC) as st:
+        back = {r["law"]: r for r in st.rows()}
+    assert repr(back["lcvx-mpc"]) == repr(rows[0]) and back["ogl"]["controller_stats"] is None
 
 
 def test_a_store_of_another_configuration_is_refused(tmp_path):

@@ -34,7 +34,7 @@ LAYERS = [
      ["simulate", "cvodes", "sampled", "events", "fastsim", "stepper", "batchgrid", "compiled", "analysis"]),
     ("campaigns", "Campaigns", "Serial, process-pool and Dask execution; Table 1 states; campaigns, tasks "
      "and seeds; the SQLite store; statistics and the t-test (also by SQL from the store).",
-     ["executor", "sampling", "campaign", "runrows", "store", "stats", "storestats"]),
+     ["executor", "sampling", "campaign", "runrows", "store", "stats", "storestats", "controllerstats"]),
     ("reference", "Reference", "The lossless-convexification fuel optimum, the fuel-optimality gap and the "
      "choice of t_f from the initial state (t_f = \"auto\").", ["lcvx", "autotf", "tfcurves", "gap"]),
     ("analyses", "Analyses", "The computations behind each study; the symbolic checks.",

@@ -4,8 +4,9 @@
 and takes its statistics and paired t-tests (:mod:`mss_casadi.stats`: over the
 runs that landed safely, every outcome counted beside them; the t-test also
 over all pairs that did not fail);
-``write`` writes Tables 2 and 3 (Markdown, LaTeX, CSV) and the box plots;
-``report`` is the section of ``report.md``.
+``write`` writes Tables 2 and 3 (Markdown, LaTeX, CSV) and the box plots, and for controller laws
+(``lcvx-mpc``) ``controller_table.md`` (their re-plans, failures and solve times,
+:mod:`mss_casadi.controllerstats`); ``report`` is the section of ``report.md``.
 
 A reproduction (quick: ``n=30``; full: ``n=300``)::
 
@@ -22,6 +23,7 @@ from typing import Sequence
 
 from ..campaign import DEFAULT_DISPERSION, CampaignConfig, CampaignResult, run_campaign
 from ..config import Config
+from ..controllerstats import controller_statistics, controller_table_markdown, stored_controller_statistics
 from ..fastsim import DEFAULT_STEPS_PER_PERIOD
 from ..guidance import law_labels
 from ..outputs import output_dir
@@ -62,15 +64,20 @@ class MonteCarloStudy:
     tests_all: dict[str, PairedTest | None] = field(default_factory=dict)
     """The same t-test over every pair where neither run failed (the variant that averages in terrain
     contacts, crashes and misses; docs/deviations.md, deviations)."""
+    controller: dict = field(default_factory=dict)
+    """:func:`mss_casadi.controllerstats.controller_statistics`: the re-plan records of the controller laws
+    (``lcvx-mpc``) by case and law; empty without such a law."""
 
     def to_dict(self) -> dict:
-        """The campaign id, the statistics and both t-tests of each case (the ``--json`` layout)."""
-        return {
+        """The campaign id, the statistics, both t-tests of each case, and the controller laws' re-plan statistics
+        (key ``controller_statistics``, only with such a law)."""
+        out = {
             "campaign_id": self.config.campaign_id,
             "statistics": self.statistics,
             "t_tests": {case: (asdict(t) if t else None) for case, t in self.tests.items()},
             "t_tests_all_pairs": {case: (asdict(t) if t else None) for case, t in self.tests_all.items()},
         }
+        return out | ({"controller_statistics": self.controller} if self.controller else {})
 
 
 def campaign_config(cfg: Config | None = None, **options) -> CampaignConfig:
@@ -173,19 +180,23 @@ def run(
         stats = campaign_statistics(res.rows, ccfg.laws, ccfg.cases)
         tests = {case: paired_fuel_ttest(res.rows, case) for case in ccfg.cases}
         tests_all = {case: paired_fuel_ttest(res.rows, case, pairs="all") for case in ccfg.cases}
+        controller = controller_statistics(res.rows, ccfg.laws, ccfg.cases)
     else:
-        stats, tests, tests_all = res.collected
-    return MonteCarloStudy(config=ccfg, campaign=res, statistics=stats, tests=tests, tests_all=tests_all)
+        stats, tests, tests_all, controller = res.collected
+    return MonteCarloStudy(config=ccfg, campaign=res, statistics=stats, tests=tests, tests_all=tests_all,
+                           controller=controller)  # fmt: skip
 
 
-def _stored_summary(store, ccfg: CampaignConfig) -> tuple[dict, dict, dict]:
-    """The statistics and both t-tests of each case of ``ccfg``'s selection, from its open store by SQL."""
+def _stored_summary(store, ccfg: CampaignConfig) -> tuple[dict, dict, dict, dict]:
+    """The statistics, both t-tests of each case and the controller statistics of ``ccfg``'s selection, from its
+    open store by SQL."""
     def test(case: str, pairs: str) -> PairedTest | None:  # as from the rows: None unless both laws are run
         both = {"aug-osg", "mss-otalg"} <= set(ccfg.laws)
         return stored_paired_test(store, case, pairs=pairs, n=ccfg.n) if both else None
 
     stats = stored_statistics(store, ccfg.laws, ccfg.cases, n=ccfg.n)
-    return stats, {c: test(c, "safe") for c in ccfg.cases}, {c: test(c, "all") for c in ccfg.cases}
+    controller = stored_controller_statistics(store, ccfg.laws, ccfg.cases, n=ccfg.n)
+    return stats, {c: test(c, "safe") for c in ccfg.cases}, {c: test(c, "all") for c in ccfg.cases}, controller
 
 
 def _test_lines(case: str, tests: dict, tests_all: dict, states: int | None = None) -> list[str]:
@@ -253,10 +264,13 @@ def write(result: MonteCarloStudy, out: str | Path, *, figures: bool = True) -> 
     Returns
     -------
     list of pathlib.Path
-        The files written.
+        The files written; ``controller_table.md`` too when a controller law ran.
     """
     out = output_dir(out)
     files = write_tables(result.statistics, out, law_labels(), result.tests, result.tests_all)
+    if result.controller:
+        files.append(out / "controller_table.md")
+        files[-1].write_text(controller_table_markdown(result.controller, law_labels()), encoding="utf-8")
     if figures and result.campaign.rows is not None:  # keep_rows=False: the tables only
         from ..plotting.montecarlo import write_figures
 
@@ -301,4 +315,6 @@ def report(result: MonteCarloStudy) -> str:
             f"![{fig}]({fig}.png)\n"
         )
     md.append(f"Touchdown dispersion in the xy plane (not in the paper):\n\n![xy]({XY_FIGURE}.png)\n")
+    if result.controller:
+        md.append(f"## Re-plans of the controller laws\n\n{controller_table_markdown(result.controller, law_labels())}")
     return "\n".join(md)
