@@ -2,6 +2,7 @@
 
     python benchmarks/bench_scale.py [--n-states 12500] [--workers 2] [--out DIR] [--chunk 32]
                                      [--store-rows 50000] [--time-limit S] [--no-compare]
+    python benchmarks/bench_scale.py --synthetic [--n-states 125000] [--out DIR]
 
 (a) The campaign: ``--n-states`` Table 1 states x 4 laws x 2 cases (default 12,500 x 8 = 100,000 runs) on a
     ``distributed.LocalCluster`` of ``--workers`` single-threaded worker processes, into the store
@@ -19,6 +20,8 @@
 (c) Unless ``--no-compare``: the statistics of the campaign's store taken both ways in fresh processes,
     each process's peak memory above its imports and its time: the rows read back whole (the path that
     ``keep_rows=True`` and every campaign before issue 14 took at the end) against the SQL pass.
+    ``--synthetic`` runs (c) alone on a store of ``--n-states`` x 8 synthetic rows (e.g. 125,000 states:
+    10^6 rows), to see both paths at a size no campaign here reaches.
 
 Numbers are of this machine under whatever else runs on it; the ratios in (c) are of the same run.
 """
@@ -212,6 +215,19 @@ def compare(store: str, n: int) -> dict:
             "stats_sql_mib": s["above_imports_mib"], "stats_equal": same}  # fmt: skip
 
 
+def synthetic_store(out: Path, n: int) -> str:
+    """A store of ``n`` states x 4 laws x 2 cases synthetic rows (for (c) at a size no campaign has reached)."""
+    path = out / f"synthetic-{n}.sqlite"
+    ccfg = mc.campaign_config(None, n=n)
+    with RunStore(path, ccfg) as st:
+        if st.count() != 8 * n:
+            for case in ccfg.cases:
+                for law in ccfg.laws:
+                    for start in range(0, n, 1000):
+                        st.add_rows([_row(st.campaign_id, law, case, i) for i in range(start, min(n, start + 1000))])
+    return str(path)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--n-states", type=int, default=12_500, help="Table 1 states (x 4 laws x 2 cases runs)")
@@ -224,11 +240,16 @@ def main(argv=None) -> int:
     ap.add_argument("--no-compare", action="store_true", help="skip (c), the rows-vs-SQL statistics comparison")
     ap.add_argument("--measure", choices=("rows", "sql"), help=argparse.SUPPRESS)
     ap.add_argument("--store", help=argparse.SUPPRESS)
+    ap.add_argument("--synthetic", action="store_true",
+                    help="only (c), on a store of --n-states x 8 synthetic rows (no campaign)")
     a = ap.parse_args(argv)
     if a.measure:
         measure(a.measure, a.store, a.n_states)
         return 0
     a.out.mkdir(parents=True, exist_ok=True)
+    if a.synthetic:
+        print(json.dumps(compare(synthetic_store(a.out, a.n_states), a.n_states)))
+        return 0
     res = campaign(a.n_states, a.workers, a.out, a.chunk, a.time_limit)
     print(f"\ncampaign{'' if res['complete'] else ' (stopped by --time-limit)'}: {res['executed']} runs computed ({res['stored_before']} were stored) in {res['wall_s']:.1f} s "
           f"on {a.workers} Dask workers: {res['runs_per_s']:.1f} runs/s; client peak RSS {res['client_peak_rss_mib']:.0f} MiB "
