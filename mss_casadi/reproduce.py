@@ -2,8 +2,9 @@
 
 Steps (run in order, each timed): the nominal example, the comparison in both
 perturbation cases, the Monte Carlo campaign, the fuel-optimality gap study,
-the symbolic checks and the realism study (every law under sampled guidance,
-navigation errors and thrust limits). A step reuses finished results (the campaign store), so an
+the symbolic checks, the realism study (every law under sampled guidance,
+navigation errors and thrust limits) and, beyond the paper, the nominal state flown with the final time
+chosen automatically and with the convex reference re-solved in the loop. A step reuses finished results (the campaign store), so an
 interrupted reproduction resumes. A manifest (``manifest.json`` and
 ``config.toml``) records package versions, seeds, the configuration and the
 wall time of each step.
@@ -126,6 +127,7 @@ STEPS: list[Step] = [
     Step("gap", _gap_options),
     Step("checks", _checks_options),
     Step("realism", _realism_options),
+    Step("beyond", _no_options),
 ]
 
 
@@ -225,7 +227,8 @@ def reproduce(
 def _seeds(cfg: Config, run: RunOptions) -> dict:
     """The seed of each step that draws."""
     return {"nominal": cfg.scenario.seed, "compare": cfg.scenario.seed, "montecarlo": run.campaign_seed,
-            "gap": run.campaign_seed, "checks": run.checks_seed, "realism": run.campaign_seed}
+            "gap": run.campaign_seed, "checks": run.checks_seed, "realism": run.campaign_seed,
+            "beyond": cfg.scenario.seed}
 
 
 def _report(manifest: dict, quick: bool) -> str:

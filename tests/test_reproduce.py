@@ -19,7 +19,7 @@ TABLES = [
     "montecarlo_table2.md", "montecarlo_table2.tex", "montecarlo_table2.csv", "montecarlo_table3.md",
     "montecarlo_table3.tex", "montecarlo_table3.csv", "traj_vel_table.md", "traj_vel_table.csv",
     "traj_vel_aP_table.md", "traj_vel_aP_table.csv", "gap_table.md", "gap_table.csv", "checks.md",
-    "realism_table.md", "realism_table.csv", "realism_chatter.md",
+    "realism_table.md", "realism_table.csv", "realism_chatter.md", "beyond_table.md",
 ]
 
 
@@ -37,7 +37,7 @@ def test_every_output_is_written(quick):
     for name in TABLES + ["report.md", "manifest.json", "config.toml"]:
         assert (quick / name).stat().st_size > 0, name
     manifest = json.loads((quick / "manifest.json").read_text())
-    assert set(manifest["steps"]) == {"nominal", "compare", "montecarlo", "gap", "checks", "realism"}
+    assert set(manifest["steps"]) == {"nominal", "compare", "montecarlo", "gap", "checks", "realism", "beyond"}
     assert all(s["wall_time_s"] > 0 for s in manifest["steps"].values())
     assert "casadi" in manifest["versions"] and manifest["quick"] is True
 
