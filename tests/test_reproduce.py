@@ -120,7 +120,8 @@ def test_seed_reaches_every_step_that_draws(tmp_path, fake_steps):
     assert got["realism"][1]["grid"].seed == 5
     assert all(cfg.scenario.seed == 5 for cfg, _ in got.values())
     manifest = json.loads((tmp_path / "manifest.json").read_text())
-    assert manifest["seeds"] == {"nominal": 5, "compare": 5, "montecarlo": 5, "gap": 5, "checks": 5, "realism": 5}
+    assert manifest["seeds"] == {"nominal": 5, "compare": 5, "montecarlo": 5, "gap": 5, "checks": 5, "realism": 5,
+                                 "beyond": 5}
     assert "montecarlo 5" in (tmp_path / "report.md").read_text()
 
 
