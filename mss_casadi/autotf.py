@@ -146,9 +146,8 @@ def _check_config(cfg: Config, t_f: float, perturbed: bool) -> Config:
 
 
 def _safe(s) -> bool:
-    speed = math.sqrt(sum(x * x for x in s.final_velocity_mps))
     return bool(s.status == LANDED and not s.terrain_violated and s.min_step_clearance_m >= CLEARANCE_M
-                and speed <= MAX_SPEED_MPS)
+                and s.touchdown_speed_mps <= MAX_SPEED_MPS)
 
 
 def fly(law: str, cfg: Config, times) -> list[tuple[float, bool]]:

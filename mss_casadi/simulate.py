@@ -119,6 +119,11 @@ class Summary:
     def dvz_mps(self) -> float:
         return self.final_velocity_mps[2]
 
+    @property
+    def touchdown_speed_mps(self) -> float:
+        """abs(v) at the end of the flight [m/s] (the target velocity is 0; as :func:`mss_casadi.pareto.touchdown_speed`)."""
+        return float(np.linalg.norm(np.asarray(self.final_velocity_mps, dtype=float)))
+
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
         d["final_position_m"] = list(self.final_position_m)

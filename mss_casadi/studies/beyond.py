@@ -61,7 +61,7 @@ def _row(label: str, law: str, case: str, res) -> dict:
     cs = getattr(s, "controller_stats", None) or {}
     return {"guidance": label, "law": law, "case": case, "status": s.status, "fuel_used_kg": s.fuel_used_kg,
             "t_f_s": cs.get("t_f_s", math.nan) if law == "lcvx-mpc-free" else getattr(s, "t_f_s", math.nan),
-            "touchdown_speed_mps": math.dist(s.final_velocity_mps, (0, 0, 0)),
+            "touchdown_speed_mps": s.touchdown_speed_mps,
             "terrain_violated": bool(s.terrain_violated), "wall_time_s": s.wall_time_s,
             "replans": cs.get("replans"), "solve_ms_median": cs.get("solve_ms_median"),
             "cpu_ms_median": cs.get("cpu_ms_median")}
