@@ -14,8 +14,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from mss_casadi.campaign.states import SAMPLING_RULE, TABLE1_MEAN, TABLE1_SPREAD
+from mss_casadi.campaign.states import MAP_SAMPLING_RULE, SAMPLING_RULE, TABLE1_MEAN, TABLE1_SPREAD
 from mss_casadi.errors import ConfigError
+from mss_casadi.integrate.events import MAP_GROUND
 from mss_casadi.integrate.fastsim import DEFAULT_STEPS_PER_PERIOD
 from mss_casadi.integrate.held import check_flight
 from mss_casadi.laws.builtin import LAWS
@@ -141,10 +142,11 @@ class CampaignConfig:
             "dispersion": self.dispersion,
             "mean": list(TABLE1_MEAN),
             "spread": list(self.spread),
-            "sampling": SAMPLING_RULE,
+            "sampling": SAMPLING_RULE if self.base.terrain.map is None else MAP_SAMPLING_RULE,
             "integrator": self.integrator,
             "steps_per_period": self.steps_per_period if self.integrator == "fast" else None,
             "config": _model_toml(self.base),
+            **({"ground": MAP_GROUND} if self.base.terrain.map is not None else {}),
             **({"user_laws": identity_sources(self.law_sources)} if self.law_sources else {}),
         }
 

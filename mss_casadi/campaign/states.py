@@ -22,6 +22,12 @@ when
    the height above the landing site, r_z0, and kept about 1.6e-3 of the
    draws, e.g. state 263 of seed 0, that no law can keep off the plateau).
 
+Over a terrain map (``[terrain] map``; the steps are then the map's envelope, so rules 2 and 4 keep the draws
+clear of the map) a fifth reason comes first: ``off_map``, the lander's horizontal position is farther from the
+site (infinity norm) than the largest square around the site on the map
+(:attr:`~mss_casadi.model.mapsite.MapSite.room_m`): the flight could leave the map. The states of a campaign on a
+map are then Table 1's distribution truncated to the map.
+
 State ``i`` is the ``i``-th accepted draw, so the first ``n`` states of a
 larger campaign are those of a smaller one. The rejected draws are returned
 (and stored) with their reason. :func:`iter_draws` draws lazily, in blocks
@@ -34,6 +40,7 @@ collects its first ``n`` states. Both take any object with ``seed``,
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
@@ -43,6 +50,7 @@ import numpy as np
 from mss_casadi.errors import ConfigError
 from mss_casadi.model.barriers import terrain_model
 from mss_casadi.model.config import Barrier, Config, Scenario, Terrain
+from mss_casadi.model.mapsite import map_site
 from mss_casadi.model.plant import STATE
 from mss_casadi.validate import AUTO_TF, integer
 
@@ -50,6 +58,7 @@ __all__ = [
     "TABLE1_MEAN",
     "TABLE1_SPREAD",
     "SAMPLING_RULE",
+    "MAP_SAMPLING_RULE",
     "REJECTION_REASONS",
     "InitialState",
     "Rejection",
@@ -67,8 +76,10 @@ TABLE1_SPREAD = (2200.0, 2200.0, 400.0, 80.0, 80.0, 20.0)
 #: Version of the sampling and exclusion rule (part of the campaign id). v2: ``cannot_brake`` above the
 #: step under the lander, not above the landing site (v1).
 SAMPLING_RULE = "sequential-redraw-v2"
+#: The rule over a terrain map (rule 5, ``off_map``, added): a campaign on a map names this one in its id.
+MAP_SAMPLING_RULE = SAMPLING_RULE + "+off-map"
 #: Reasons of a rejected draw, in the order the rule checks them ("" : accepted).
-REJECTION_REASONS = ("below_ground", "inside_terrain", "t_f_min", "cannot_brake")
+REJECTION_REASONS = ("below_ground", "inside_terrain", "t_f_min", "cannot_brake", "off_map")
 #: Draws evaluated per block of :func:`iter_draws` (the generator's stream does not depend on it).
 _BLOCK = 128
 #: Rejected draws :class:`LazySample` hands over at a time.
@@ -190,9 +201,13 @@ def rejection_reasons(cfg: Config, x: np.ndarray) -> list[str]:
         np.asarray(o).ravel() for o in f(x[:, STATE.r].T, x[:, STATE.v][:, 2], a_max, cfg.planet.g)
     )
     t_f = cfg.scenario.t_f if cfg.scenario.t_f != AUTO_TF else Scenario.t_f  # "auto": the paper's sample (100 s)
+    room = map_site(cfg.terrain).room_m if cfg.terrain.map is not None else math.inf
+    off = np.max(np.abs(x[:, :2]), axis=1) > room
     reasons = []
     for i in range(k):
-        if x[i, 2] <= cfg.simulation.touchdown_altitude:
+        if off[i]:
+            reasons.append("off_map")
+        elif x[i, 2] <= cfg.simulation.touchdown_altitude:
             reasons.append("below_ground")
         elif clearance[i] <= 0:
             reasons.append("inside_terrain")

@@ -2,8 +2,11 @@
 
 With ``--terrain SPEC`` (a map file or ``synthetic:SEED``; or ``[terrain] map`` in ``--config``) the run's
 ``[terrain]`` is the nested-step envelope of the map around the landing site
-(:func:`mss_casadi.model.mapsite.resolve_terrain`), as for every command, and after the flight the trajectory is
-checked against the map itself (``map_min_clearance_m``, ``map_violated``).
+(:func:`mss_casadi.model.mapsite.resolve_terrain`), as for every command, and the ground is the map itself: the
+integrator's terrain clearance and the outcome (``terrain`` on a contact) are taken against the map between the
+samples (:mod:`mss_casadi.integrate.events`). After the flight the report adds where the smallest clearance was
+(``map_min_clearance_m`` and ``_at_m``, from the samples at the map's resolution) and the ground's slope under the
+lander at touchdown (``touchdown_slope_deg``).
 """
 
 from __future__ import annotations
@@ -106,6 +109,7 @@ def map_report(ms: MapSite, r) -> dict:
     dict
         ``map_min_clearance_m`` (smallest height above the map over the samples and between them at the map's
         resolution), ``map_min_clearance_at_m`` (where), ``map_violated`` (that clearance below 0) and
+        ``touchdown_slope_deg`` (the map's slope under the last position, :meth:`MapSite.slope_deg`) and
         ``terrain`` (``spec``, ``site``, ``site_height_m``, ``envelope_heights``, ``envelope_widths``).
     """
     c, where = ms.min_clearance(r)
@@ -113,6 +117,7 @@ def map_report(ms: MapSite, r) -> dict:
         "map_min_clearance_m": c,
         "map_min_clearance_at_m": [float(v) for v in where],
         "map_violated": bool(c < 0),
+        "touchdown_slope_deg": ms.slope_deg(r[-1]),
         "terrain": ms.to_dict(),
     }
 
@@ -132,6 +137,7 @@ def _map_rows(rep: dict) -> list[tuple[str, str]]:
         ),
         ("map min clearance", f"{rep['map_min_clearance_m']:.2f} m"),
         ("map violated", "yes" if rep["map_violated"] else "no"),
+        ("touchdown slope", f"{rep['touchdown_slope_deg']:.1f} deg (the map under the lander's last position)"),
     ]
 
 

@@ -22,6 +22,16 @@ refined by one Newton step on the Hermite cubic; the edge test is the exact
 one (the other coordinate inside the edge). A contact shorter than one piece
 is found as long as the piece crosses the edge.
 
+Over a terrain map (``terrain.map`` set: the law flies the map's step envelope, the ground is the map,
+:attr:`~mss_casadi.model.mapsite.MapSite.ground`) the clearance is r_z - h(r_x, r_y), h the map's bilinear
+height relative to the site, taken at each piece's end and at :data:`MAP_POINTS` - 1 evenly spaced points inside
+it, on the chord between the ends (the chord is within |a| L^2 / 8 of the Hermite path: 6e-5 m for 20 m/s^2 on
+5 ms pieces), and at the interior minimum of r_z. The points are at most |v| L / MAP_POINTS apart (0.15 m at
+150 m/s on 5 ms pieces), so a boulder one map cell wide (1 m on a HiRISE DTM) under the path between two
+samples is seen; between two points the bilinear ground differs from its chord by at most a quarter of the
+cell's twist times the points' spacing squared over the cell's area. ``smin`` is that clearance outside
+the envelope's landing pad (q >= w_1). Touchdown stays r_z = z_td: the site's height plus the stop height.
+
 :func:`locate_touchdown` finds the *first* crossing of r_z = z_td inside an
 interval: it never gives up a stretch of the interval on which the Hermite
 cubic of its evaluated points could still go below z_td, so a down-up-down
@@ -39,10 +49,13 @@ import numpy as np
 
 from mss_casadi.model.barriers import terrain_height
 from mss_casadi.model.config import Terrain
+from mss_casadi.model.mapsite import map_site
 from mss_casadi.model.plant import STATE
 
 __all__ = [
     "EVENT_DT",
+    "MAP_POINTS",
+    "MAP_GROUND",
     "TOUCHDOWN_TOL",
     "hermite",
     "hermite_rate",
@@ -59,6 +72,15 @@ __all__ = [
 EVENT_DT = 0.005
 #: Touchdown time tolerance [s].
 TOUCHDOWN_TOL = 1e-9
+#: Points per piece (its end and MAP_POINTS - 1 inside) at which the clearance against a terrain map is taken.
+MAP_POINTS = 5
+#: Version of the contact rule against a map (part of a campaign's id over a map: a changed rule is a new campaign).
+MAP_GROUND = f"map-contact-v1-{MAP_POINTS}-points"
+
+
+def _ground(terrain: Terrain) -> ca.Function | None:
+    """The map's ground function (flight frame, relative to the site) of a terrain with a map, else None."""
+    return None if terrain.map is None else map_site(terrain).ground
 
 
 # ---------------------------------------------------------------- Hermite cubic
@@ -128,7 +150,7 @@ def point_minima(r, terrain: Terrain):
     r : casadi.SX or casadi.MX
         Position (r_x, r_y, r_z) [m].
     terrain : Terrain
-        The terrain model (:func:`~mss_casadi.model.barriers.terrain_height`).
+        The terrain model (:func:`~mss_casadi.model.barriers.terrain_height`; a terrain map's ground if it has one).
 
     Returns
     -------
@@ -136,8 +158,15 @@ def point_minima(r, terrain: Terrain):
         ``(zmin, cmin, smin)`` of the point (module docstring); ``smin`` is inf below the first step (q < w_1).
     """
     q = ca.fmax(ca.fabs(r[0]), ca.fabs(r[1]))
-    c = r[2] - terrain_height(q, terrain)
+    ground = _ground(terrain)
+    c = r[2] - (terrain_height(q, terrain) if ground is None else ground(ca.vertcat(r[0], r[1])))
     return r[2], c, ca.if_else(q >= terrain.widths[0], c, math.inf)
+
+
+def _chord_minima(ra, rb, terrain: Terrain):
+    """(zmin, cmin, smin) over the map points of the piece ra -> rb past its start (its end and MAP_POINTS - 1 inside)."""
+    vals = [point_minima(ra + (k / MAP_POINTS) * (rb - ra), terrain) for k in range(1, MAP_POINTS + 1)]
+    return tuple(functools.reduce(ca.fmin, column) for column in zip(*vals))
 
 
 def needs_interior(ra, va, rb, vb, terrain: Terrain):
@@ -160,6 +189,8 @@ def needs_interior(ra, va, rb, vb, terrain: Terrain):
     qa = ca.fmax(ca.fabs(ra[0]), ca.fabs(ra[1]))
     qb = ca.fmax(ca.fabs(rb[0]), ca.fabs(rb[1]))
     out = ca.logic_and(va[2] < 0, vb[2] > 0)
+    if terrain.map is not None:  # a map's clearance is taken at the piece's points (_chord_minima), edges or not
+        return out
     for w in terrain.widths:
         out = ca.logic_or(out, ca.ne(qa >= w, qb >= w))
     return out
@@ -186,11 +217,14 @@ def segment_minima(ra, va, rb, vb, L, terrain: Terrain):
         the piece never is) [m].
     """
     inf = math.inf
-    ends = [ca.fmin(a, b) for a, b in zip(point_minima(ra, terrain), point_minima(rb, terrain))]
+    far = _chord_minima(ra, rb, terrain) if terrain.map is not None else point_minima(rb, terrain)
+    ends = [ca.fmin(a, b) for a, b in zip(point_minima(ra, terrain), far)]
     s_m, z_m = _interior_minimum(ra[2], va[2], rb[2], vb[2], L)
     r_m = ra + s_m * (rb - ra)  # horizontal position at the interior minimum (linear between the ends)
     inner = point_minima(ca.vertcat(r_m[0], r_m[1], z_m), terrain)
     zmin, cmin, smin = (ca.fmin(e, ca.if_else(z_m < inf, i, inf)) for e, i in zip(ends, inner))
+    if terrain.map is not None:
+        return zmin, cmin, smin
     qa = ca.fmax(ca.fabs(ra[0]), ca.fabs(ra[1]))
     qb = ca.fmax(ca.fabs(rb[0]), ca.fabs(rb[1]))
     for w, h in zip(terrain.widths, terrain.heights):  # edge q = w of a step of height h: the value on the step
@@ -225,6 +259,9 @@ def segment_minima_function(terrain: Terrain) -> ca.Function:
 def end_minima_function(terrain: Terrain) -> ca.Function:
     """``ends(xa, xb) -> ([zmin, cmin, smin] of xb, interior)``: the cheap form of :func:`segment_minima_function`.
 
+    Over a terrain map the values are those of the piece's map points past xa (its end and the points inside),
+    so that only the interior minimum of r_z is left to the full function.
+
     ``interior`` (:func:`needs_interior`) says when the piece's own minima may be smaller
     than its ends' and the full function is needed.
 
@@ -239,7 +276,8 @@ def end_minima_function(terrain: Terrain) -> ca.Function:
     """
     xa = ca.SX.sym("xa", STATE.size)
     xb = ca.SX.sym("xb", STATE.size)
-    vals = point_minima(xb[STATE.r], terrain)
+    rb = xb[STATE.r]
+    vals = point_minima(rb, terrain) if terrain.map is None else _chord_minima(xa[STATE.r], rb, terrain)
     flag = needs_interior(xa[STATE.r], xa[STATE.v], xb[STATE.r], xb[STATE.v], terrain)
     return ca.Function("end_minima", [xa, xb], [ca.vertcat(*vals), flag], ["xa", "xb"], ["minima", "interior"])
 

@@ -23,6 +23,7 @@ from mss_casadi.integrate.closedloop import closed_loop_functions
 from mss_casadi.laws.runparams import RuntimeModel
 from mss_casadi.model.barriers import terrain_model
 from mss_casadi.model.config import Config
+from mss_casadi.model.mapsite import map_site
 from mss_casadi.model.plant import STATE
 from mss_casadi.status import LANDED, classify_flight
 
@@ -321,9 +322,15 @@ def _thrust_extremes(thrust: np.ndarray | None) -> dict:
 
 
 def _clearances(cfg: Config, traj: Trajectory, path_clearance: tuple[float, float] | None) -> tuple[float, float]:
-    """The summary's terrain clearances: (smallest, smallest over a step) of the samples and ``path_clearance``."""
-    tm = terrain_model(cfg.terrain, cfg.barrier)
-    clearance = tm.clearance_np(traj.r)
+    """The summary's terrain clearances: (smallest, smallest over a step) of the samples and ``path_clearance``.
+
+    Over a terrain map the clearance is the height above the map, and "over a step" is outside the envelope's
+    landing pad (q >= w_1)."""
+    if cfg.terrain.map is None:
+        clearance = terrain_model(cfg.terrain, cfg.barrier).clearance_np(traj.r)
+    else:  # the ground is the map (the law flew its step envelope)
+        ground = map_site(cfg.terrain).ground  # as the integrators' events take it (mss_casadi.integrate.events)
+        clearance = traj.r[:, 2] - np.asarray(ground.map(len(traj.r))(traj.r[:, :2].T)).ravel()
     q = np.max(np.abs(traj.r[:, :2]), axis=1)
     over = q >= cfg.terrain.widths[0]
     c_min = float(np.min(clearance))

@@ -20,6 +20,7 @@ import math
 import os
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
 from mss_casadi.errors import ConfigError
@@ -113,6 +114,43 @@ class MapSite:
             )
         return z - (self.tmap.height(x, y) - self.site_height_m)
 
+    @functools.cached_property
+    def ground(self) -> ca.Function:
+        """``ground(r_xy) -> h``: the map's height under the flight-frame point ``r_xy``, relative to the site.
+
+        The CasADi form of the height in :meth:`clearance` (``map(x_s + r_x, y_s + r_y) - z_s``), the map's
+        bilinear ``"linear"`` interpolant (:attr:`~mss_casadi.model.terrainmap.TerrainMap.casadi_height`): it
+        evaluates in SX graphs and code-generates, so the integrators take their path clearance against the map
+        (:mod:`mss_casadi.integrate.events`). Off the map it extrapolates the edge cells linearly (the region is
+        checked before a flight, :meth:`check_region`).
+        """
+        rxy = ca.SX.sym("r_xy", 2)
+        h = self.tmap.casadi_height(ca.vertcat(self.site[0] + rxy[0], self.site[1] + rxy[1])) - self.site_height_m
+        return ca.Function("map_ground", [rxy], [h], ["r_xy"], ["h"])
+
+    def slope_deg(self, r) -> float:
+        """The map's slope [deg] under the flight-frame point ``r`` (its bilinear gradient there, central cell).
+
+        Parameters
+        ----------
+        r : array_like
+            A flight-frame position; its first two components are used [m].
+
+        Returns
+        -------
+        float
+            ``atan(|grad h|)`` in degrees: the ground's tilt under the lander.
+        """
+        r = np.asarray(r, dtype=float)
+        x, y = self.site[0] + r[0], self.site[1] + r[1]
+        dx, dy = self.tmap.spacing
+        x0, x1, y0, y1 = self.tmap.bounds
+        xa, xb = max(x - dx / 2, x0), min(x + dx / 2, x1)
+        ya, yb = max(y - dy / 2, y0), min(y + dy / 2, y1)
+        gx = float(self.tmap.height(xb, y) - self.tmap.height(xa, y)) / (xb - xa)
+        gy = float(self.tmap.height(x, yb) - self.tmap.height(x, ya)) / (yb - ya)
+        return math.degrees(math.atan(math.hypot(gx, gy)))
+
     def min_clearance(self, r) -> tuple[float, np.ndarray]:
         """The smallest clearance along a path: at its points and between them, at the map's resolution.
 
@@ -181,7 +219,7 @@ class MapSite:
         q = self.reach_radius(r0)
         sx, sy = self.site
         x0, x1, y0, y1 = self.tmap.bounds
-        room = min(sx - x0, x1 - sx, sy - y0, y1 - sy)
+        room = self.room_m
         if q > room:
             raise ConfigError(
                 f"{self._where()}: the flight's region, the square of half-width {q:.1f} m around the site (the "
@@ -190,6 +228,13 @@ class MapSite:
                 f"{x1:g}] m, y in [{y0:g}, {y1:g}] m; give an --r0 within {room:.0f} m of the site horizontally, "
                 f"a --site farther from the edges, or a larger map"
             )
+
+    @property
+    def room_m(self) -> float:
+        """Half-width [m] of the largest square around the site that lies on the map (the flights it can hold)."""
+        sx, sy = self.site
+        x0, x1, y0, y1 = self.tmap.bounds
+        return float(min(sx - x0, x1 - sx, sy - y0, y1 - sy))
 
     @property
     def pad_m(self) -> float:
