@@ -33,6 +33,7 @@ BENCHMARKS = (
     ("gap_parallel", "bench_gap", "bench_gap_parallel"),
     ("reproduce_full", "bench_gap", "bench_reproduce_full"),
     ("lcvx_mpc", "bench_mpc", "bench_lcvx_mpc"),  # issue 13: time per run of lcvx-mpc against the analytic laws
+    ("terrain_map_vs_steps", "bench_terrain", "bench_terrain_map_vs_steps"),  # over a 1001 x 1001 map / the steps
 )
 SKIPPED_WHEN_QUICK = {"reproduce_full"}
 

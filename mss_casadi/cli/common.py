@@ -194,25 +194,27 @@ def add_vehicle_args(p: argparse.ArgumentParser) -> None:
     )
 
 
-def add_map_args(p: argparse.ArgumentParser) -> None:
+def add_map_args(p: argparse.ArgumentParser, flag: str = "--terrain") -> None:
     """Add --terrain, --site, --terrain-steps: an elevation map as the terrain (``[terrain] map``, ``site``, ``map_steps``).
 
     The run's ``[terrain]`` becomes the map's nested-step envelope around the site
     (:func:`mss_casadi.model.mapsite.resolve_terrain`, called by :func:`config_from_args`). Every command that
     flies a configuration's scenario has them (:func:`add_scenario_args` and :func:`add_flight_args` add them,
-    once): simulate, nominal, compare, reproduce, montecarlo. The others (gap and lcvx have a ``--terrain`` of
-    their own) take a map through ``[terrain] map`` of ``--config``.
+    once): simulate, nominal, compare, reproduce, montecarlo, realism. gap and lcvx, whose ``--terrain`` is the
+    reference's terrain mode, name the map ``--map`` (``flag``).
 
     Parameters
     ----------
     p : argparse.ArgumentParser
         The command's parser.
+    flag : str, optional
+        The map's option, ``--terrain`` (default) or ``--map``.
     """
     if p.get_default("_map_args"):  # added already (add_scenario_args and add_flight_args both add them)
         return
     p.set_defaults(_map_args=True)
     p.add_argument(
-        "--terrain",
+        flag,
         dest="terrain_map",
         metavar="SPEC",
         help="fly over an elevation map: a map file (.npz, GeoTIFF, ...) or synthetic:SEED; [terrain] becomes the "
@@ -246,7 +248,9 @@ def _with_map_args(cfg: Config, args: argparse.Namespace) -> Config:
         if value is None:
             continue
         if not has_map:
-            raise ConfigError(f"{opt} is only for a map; give --terrain FILE or --terrain synthetic:SEED with it")
+            raise ConfigError(
+                f"{opt} is only for a map; give a map file or synthetic:SEED with it (--terrain, or --map of gap and lcvx)"
+            )
         terrain[key] = tuple(value) if key == "site" else value
     return cfg.with_(terrain=terrain) if terrain else cfg
 

@@ -20,6 +20,7 @@ from mss_casadi.analyses.gap import REFERENCE_TERRAIN, auto_markdown, table_mark
 from mss_casadi.campaign.spec import DEFAULT_DISPERSION, DISPERSIONS
 from mss_casadi.cli.common import (
     OUT_HELP,
+    add_map_args,
     add_tf_option,
     add_vehicle_args,
     add_workers_option,
@@ -61,6 +62,7 @@ def add_parser(sub) -> None:
         help=f"reading of Table 1's SD row (default {DEFAULT_DISPERSION}); must match the store's campaign",
     )
     p.add_argument("--config", metavar="FILE", help="TOML configuration file (model and scenario)")
+    add_map_args(p, flag="--map")
     add_vehicle_args(p)
     add_tf_option(
         p,

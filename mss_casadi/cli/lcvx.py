@@ -18,10 +18,11 @@ from __future__ import annotations
 import math
 import sys
 
-from mss_casadi.cli.common import add_vehicle_args, config_from_args, count, print_json
+from mss_casadi.cli.common import add_map_args, add_vehicle_args, config_from_args, count, print_json
 from mss_casadi.errors import ConfigError
 from mss_casadi.lcvx.cases import ap07_case
 from mss_casadi.lcvx.formulation import TERRAIN_MODES, LCVXProblem
+from mss_casadi.model.mapsite import map_report, map_rows, map_site
 
 __all__ = ["add_parser", "run", "parse_tf", "build_problem", "format_result"]
 
@@ -42,11 +43,16 @@ def add_parser(sub) -> None:
         "--tf", metavar="SECONDS|free", help="final time [s] or 'free' (default: 100 s for paper, free for ap07)"
     )
     p.add_argument("--config", metavar="FILE", help="TOML configuration file (paper case)")
+    add_map_args(p, flag="--map")
     p.add_argument("--r0", type=float, nargs=3, metavar=("X", "Y", "Z"), help="initial position [m]")
     p.add_argument("--v0", type=float, nargs=3, metavar=("X", "Y", "Z"), help="initial velocity [m/s]")
     p.add_argument("--m0", type=float, metavar="M", help="initial mass [kg]")
     add_vehicle_args(p)
-    p.add_argument("--terrain", default="none", choices=TERRAIN_MODES, help="terrain variant (default none)")
+    p.add_argument(
+        "--terrain",
+        choices=TERRAIN_MODES,
+        help="terrain variant (default none; exact with a map: its step envelope as the exact-step corridor)",
+    )
     p.add_argument("--glide-slope", type=float, metavar="DEG", help="glide-slope angle from the horizontal [deg]")
     p.add_argument(
         "--n", **count(2, 100, "intervals"), default=100, metavar="N", help="number of intervals (default 100)"
@@ -113,10 +119,10 @@ def build_problem(args) -> tuple[LCVXProblem, tuple, tuple, float, float | None]
         For ``--config`` with ``--case ap07``, an ``--m0`` not above the AP07 dry mass, a bad ``--tf``
         or a configuration that is not valid.
     """
-    common = dict(n_nodes=args.n, terrain_mode=args.terrain, solver=args.solver)
+    common = dict(n_nodes=args.n, terrain_mode=args.terrain or "none", solver=args.solver)
     if args.case == "ap07":
-        if args.config:
-            raise ConfigError("--config applies to --case paper only; drop it or use --case paper")
+        if args.config or getattr(args, "terrain_map", None):
+            raise ConfigError("--config and --map apply to --case paper only; drop them or use --case paper")
         c = ap07_case()
         opts = dict(c["options"])
         if args.glide_slope is not None:
@@ -131,6 +137,8 @@ def build_problem(args) -> tuple[LCVXProblem, tuple, tuple, float, float | None]
         tf = parse_tf(args.tf, None)
     else:
         cfg = config_from_args(args)
+        if cfg.terrain.map is not None and args.terrain is None:
+            common["terrain_mode"] = "exact"  # over a map: the envelope's exact-step corridor
         prob = LCVXProblem(cfg.vehicle, cfg.planet, terrain=cfg.terrain, glide_slope_deg=args.glide_slope, **common)
         r0, v0, m0 = cfg.scenario.r0, cfg.scenario.v0, cfg.vehicle.m0
         tf = parse_tf(args.tf, cfg.scenario.t_f)
@@ -197,12 +205,16 @@ def run(args) -> int:
     """
     prob, r0, v0, m0, tf = build_problem(args)
     res = prob.solve_free_tf(r0, v0, m0) if tf is None else prob.solve(r0, v0, m0, tf)
+    ms = map_site(prob.terrain) if prob.terrain is not None and prob.terrain.map is not None else None
+    rep = map_report(ms, res.r) if ms is not None and res.ok and res.r is not None else None
     if args.json:
         d = res.to_dict()
         d["case"] = args.case
-        print_json(d)
+        print_json({**d, **(rep or {})})
     else:
         print(format_result(res, args.case))
+        if rep is not None:
+            print("\n".join(f"{k:<22} {v}" for k, v in map_rows(rep)))
     if not res.ok:
         print(f"mss-casadi lcvx: {res.status}: {res.reason}", file=sys.stderr)
         return 1

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from mss_casadi.analyses.realism import DEFAULT_STORE, QUICK_GRID, RealismGrid
 from mss_casadi.campaign.spec import DISPERSIONS
-from mss_casadi.cli.common import add_tf_option, config_from_args, count, out_dir, print_json
+from mss_casadi.cli.common import add_map_args, add_tf_option, config_from_args, count, out_dir, print_json
 from mss_casadi.cli.montecarlo import add_executor_options, add_output_options, split_values
 from mss_casadi.laws.registry import law_labels
 from mss_casadi.studies import realism as study
@@ -73,6 +73,7 @@ def add_parser(sub) -> None:
         help=f"states on which each law's chatter is measured (default {d.chatter_states}; 0: none)",
     )
     p.add_argument("--config", metavar="FILE", help="TOML base configuration (sections as in mss_casadi.model.config)")
+    add_map_args(p)
     p.add_argument("--store", metavar="FILE", help=f"SQLite file of every condition (default {DEFAULT_STORE})")
     add_tf_option(p)
     add_executor_options(p)

@@ -19,7 +19,7 @@ from mss_casadi.laws.registry import law_names
 from mss_casadi.laws.userlaws import check_laws, resolve_law
 from mss_casadi.lcvx.autotf import resolve_tf
 from mss_casadi.model.config import Config
-from mss_casadi.model.mapsite import MapSite, map_site
+from mss_casadi.model.mapsite import MapSite, map_report, map_rows, map_site
 from mss_casadi.status import FAILED
 
 
@@ -94,53 +94,6 @@ def map_config(args: argparse.Namespace) -> tuple[Config, MapSite | None]:
     return cfg, ms
 
 
-def map_report(ms: MapSite, r) -> dict:
-    """The trajectory checked against the map: ``map_min_clearance_m``, ``map_violated``, ``terrain``.
-
-    Parameters
-    ----------
-    ms : MapSite
-        The map and the site.
-    r : numpy.ndarray
-        The trajectory's positions (N x 3) in the flight frame [m].
-
-    Returns
-    -------
-    dict
-        ``map_min_clearance_m`` (smallest height above the map over the samples and between them at the map's
-        resolution), ``map_min_clearance_at_m`` (where), ``map_violated`` (that clearance below 0) and
-        ``touchdown_slope_deg`` (the map's slope under the last position, :meth:`MapSite.slope_deg`) and
-        ``terrain`` (``spec``, ``site``, ``site_height_m``, ``envelope_heights``, ``envelope_widths``).
-    """
-    c, where = ms.min_clearance(r)
-    return {
-        "map_min_clearance_m": c,
-        "map_min_clearance_at_m": [float(v) for v in where],
-        "map_violated": bool(c < 0),
-        "touchdown_slope_deg": ms.slope_deg(r[-1]),
-        "terrain": ms.to_dict(),
-    }
-
-
-def _map_rows(rep: dict) -> list[tuple[str, str]]:
-    """The text rows of :func:`map_report`."""
-    t = rep["terrain"]
-    return [
-        ("terrain map", f"{t['spec']}, site ({t['site'][0]:g}, {t['site'][1]:g}) m at {t['site_height_m']:.2f} m"),
-        (
-            "envelope",
-            "heights ("
-            + ", ".join(f"{h:g}" for h in t["envelope_heights"])
-            + ") m, widths ("
-            + ", ".join(f"{w:.4g}" for w in t["envelope_widths"])
-            + ") m",
-        ),
-        ("map min clearance", f"{rep['map_min_clearance_m']:.2f} m"),
-        ("map violated", "yes" if rep["map_violated"] else "no"),
-        ("touchdown slope", f"{rep['touchdown_slope_deg']:.1f} deg (the map under the lander's last position)"),
-    ]
-
-
 def run(args) -> int:
     cfg, ms = map_config(args)
     law = resolve_law(args.law)
@@ -150,5 +103,5 @@ def run(args) -> int:
     if args.json:
         print_json({**res.summary.to_dict(), **rep})
     else:
-        print(format_summary(res.summary, _map_rows(rep) if rep else ()))
+        print(format_summary(res.summary, map_rows(rep) if rep else ()))
     return 0 if res.summary.status != FAILED else 1

@@ -25,7 +25,7 @@ from mss_casadi.model.barriers import terrain_model
 from mss_casadi.model.config import Config
 from mss_casadi.model.mapsite import map_site
 from mss_casadi.model.plant import STATE
-from mss_casadi.status import LANDED, classify_flight
+from mss_casadi.status import FAILED, LANDED, classify_flight
 
 __all__ = [
     "flight_time",
@@ -321,6 +321,21 @@ def _thrust_extremes(thrust: np.ndarray | None) -> dict:
     )
 
 
+def _left_map(cfg: Config, traj: Trajectory) -> tuple[str, str] | None:
+    """(FAILED, why) if a sample of the flight is off its terrain map (the ground there is unknown), else None."""
+    ms = map_site(cfg.terrain)
+    q = np.max(np.abs(traj.r[:, :2]), axis=1)
+    off = np.flatnonzero(q > ms.room_m)
+    if not off.size:
+        return None
+    k = int(off[0])
+    x, y = traj.r[k, :2]
+    return FAILED, (
+        f"left the terrain map at t = {traj.t[k]:.1f} s, ({x:.0f}, {y:.0f}) m from the site (the map holds "
+        f"{ms.room_m:.0f} m around it): the ground there is unknown; use a larger map or an initial state nearer the site"
+    )
+
+
 def _clearances(cfg: Config, traj: Trajectory, path_clearance: tuple[float, float] | None) -> tuple[float, float]:
     """The summary's terrain clearances: (smallest, smallest over a step) of the samples and ``path_clearance``.
 
@@ -383,6 +398,8 @@ def summarize(
     Summary
     """
     c_min, s_min = _clearances(cfg, traj, path_clearance)
+    if cfg.terrain.map is not None and status != FAILED:
+        status, reason = _left_map(cfg, traj) or (status, reason)
     rf, vf = traj.r[-1], traj.v[-1]
     thrust = traj.diagnostics.get("thrust")
     s = Summary(

@@ -40,6 +40,8 @@ __all__ = [
     "envelope_lambdas",
     "map_site",
     "resolve_terrain",
+    "map_report",
+    "map_rows",
 ]
 
 #: Prefix of a terrain spec naming a synthetic map: ``synthetic:SEED``.
@@ -513,3 +515,60 @@ def resolve_terrain(cfg: Config) -> Config:
         terrain={"heights": env.heights, "widths": env.widths, "site": ms.site, "map_digest": digest},
         barrier={"lambdas": envelope_lambdas(cfg.barrier.lambdas, env.n)},
     )
+
+
+def map_report(ms: MapSite, r) -> dict:
+    """The trajectory checked against the map: ``map_min_clearance_m``, ``map_violated``, ``terrain``.
+
+    The report that ``simulate`` and ``lcvx`` print over a map.
+
+    Parameters
+    ----------
+    ms : MapSite
+        The map and the site.
+    r : numpy.ndarray
+        The trajectory's positions (N x 3) in the flight frame [m].
+
+    Returns
+    -------
+    dict
+        ``map_min_clearance_m`` (smallest height above the map over the samples and between them at the map's
+        resolution), ``map_min_clearance_at_m`` (where), ``map_violated`` (that clearance below 0) and
+        ``left_map`` (a position off the map: the clearances are then those of the path up to there),
+        ``touchdown_slope_deg`` (the map's slope under the last position on the map, :meth:`MapSite.slope_deg`) and
+        ``terrain`` (``spec``, ``site``, ``site_height_m``, ``envelope_heights``, ``envelope_widths``).
+    """
+    r = np.atleast_2d(np.asarray(r, dtype=float))
+    x, y, _ = ms._map_xy(r)
+    inside = ms.tmap.contains(x, y)
+    left = not bool(inside.all())
+    if left and inside[0]:  # a flight that left the map (its outcome says so): its part up to there
+        r = r[: int(np.argmin(inside))]
+    c, where = ms.min_clearance(r)
+    return {
+        "map_min_clearance_m": c,
+        "map_min_clearance_at_m": [float(v) for v in where],
+        "map_violated": bool(c < 0),
+        "left_map": left,
+        "touchdown_slope_deg": ms.slope_deg(r[-1]),
+        "terrain": ms.to_dict(),
+    }
+
+
+def map_rows(rep: dict) -> list[tuple[str, str]]:
+    """The text rows of :func:`map_report`."""
+    t = rep["terrain"]
+    return [
+        ("terrain map", f"{t['spec']}, site ({t['site'][0]:g}, {t['site'][1]:g}) m at {t['site_height_m']:.2f} m"),
+        (
+            "envelope",
+            "heights ("
+            + ", ".join(f"{h:g}" for h in t["envelope_heights"])
+            + ") m, widths ("
+            + ", ".join(f"{w:.4g}" for w in t["envelope_widths"])
+            + ") m",
+        ),
+        ("map min clearance", f"{rep['map_min_clearance_m']:.2f} m"),
+        ("map violated", "yes" if rep["map_violated"] else "no"),
+        ("touchdown slope", f"{rep['touchdown_slope_deg']:.1f} deg (the map under the lander's last position)"),
+    ]

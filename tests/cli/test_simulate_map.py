@@ -92,3 +92,27 @@ def test_dem_text_and_default_site(capsys, dem):
 def test_site_needs_a_map(capsys):
     code, _, err = _run(capsys, ["simulate", "--site", "1", "2"])
     assert code == 2 and "--site is only for a map" in err
+
+
+def test_lcvx_over_a_map_checks_its_optimum_against_the_map(capsys):
+    # lcvx --map: the envelope's exact-step corridor by default, the optimal path then checked against the map
+    code, out, err = _run(capsys, ["lcvx", "--map", "synthetic:0", "--site", "-38", "24", *NEAR, "--json"])
+    assert code == 0, err
+    res = json.loads(out)
+    assert res["status"] == "optimal" and res["terrain_mode"] == "exact"
+    # the optimum ends on the site (r_z = 0: no stop height) and stays above the envelope, so above the map
+    assert -1e-6 <= res["map_min_clearance_m"] < 1e-3 and res["map_violated"] is False
+    assert res["terrain"]["envelope_heights"] == [6.0, 18.0, 32.0, 36.0]
+
+
+def test_lcvx_map_is_for_the_paper_case(capsys):
+    code, out, err = _run(capsys, ["lcvx", "--case", "ap07", "--map", "synthetic:0"])
+    assert code == 2 and "--case paper only" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("command", ["gap", "realism"])
+def test_gap_and_realism_take_a_map(command, capsys):
+    # a site off the map is refused before any run: proof that the option reached the configuration
+    flag = "--map" if command == "gap" else "--terrain"
+    code, out, err = _run(capsys, [command, flag, "synthetic:0", "--site", "5000", "0", "--quick"])
+    assert code == 2 and "off the terrain map synthetic:0" in err and "Traceback" not in err

@@ -5,7 +5,8 @@ The law flies the steps of ``[terrain] heights, widths`` while the ground of the
 half-way between two 0.1 s output samples, so the samples alone miss it. The expected clearances come from
 the flight over flat ground (the feature does not change the flight: the law sees only the steps), the
 feature's own geometry, and a dense NumPy evaluation of the map along the Hermite path between the samples
-(:meth:`~mss_casadi.model.mapsite.MapSite.clearance`, not the integrators' event code).
+(:meth:`~mss_casadi.model.mapsite.MapSite.clearance`, not the integrators' event code). Also: the paper's steps
+given as a map fly like the steps, and a flight that leaves its map ends failed.
 """
 
 import functools
@@ -122,3 +123,20 @@ def test_steps_given_as_a_map_fly_like_the_steps(tmp_path, integrator):
     np.testing.assert_allclose(b.final_velocity_mps, a.final_velocity_mps, rtol=1e-9, atol=1e-9)
     assert b.min_terrain_clearance_m >= a.min_terrain_clearance_m - 1e-9
     assert b.min_step_clearance_m >= a.min_step_clearance_m - 1e-9
+
+
+def test_a_flight_that_leaves_the_map_fails_with_where(tmp_path):
+    # a flat 800 m map around the site; starting 350 m east at 60 m/s eastward, the lander overshoots past the
+    # map's east edge (400 m) before it turns back: the ground there is unknown, the run is failed, not landed
+    x = np.arange(-400.0, 401.0, 50.0)
+    path = tmp_path / "small.npz"
+    np.savez(path, z=np.zeros((x.size, x.size)), x=x, y=x)
+    cfg = resolve_terrain(
+        Config().with_(
+            terrain={"map": str(path), "site": (0.0, 0.0)},
+            scenario={"r0": (350.0, 0.0, 1500.0), "v0": (60.0, 0.0, -20.0)},
+        )
+    )
+    s = simulate(LAW, cfg).summary
+    assert s.status == "failed" and s.reason.startswith("left the terrain map at t = ")
+    assert "the map holds 400 m around it" in s.reason
