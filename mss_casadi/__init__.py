@@ -17,15 +17,18 @@ Examples
 from mss_casadi.errors import ConfigError
 from mss_casadi.integrate.simulate import simulate
 from mss_casadi.laws.builtin import LAWS
+from mss_casadi.laws.otbu import register_otbu_laws
 from mss_casadi.laws.registry import guidance_function
 from mss_casadi.laws.userlaws import register_laws_table
 from mss_casadi.lcvx.mpclaw import register_mpc_laws
 from mss_casadi.model.config import Config, load_config
 
-# explicit registration, once per process: the [laws] table of TOML files, and the convex guidance laws by name
+# explicit registration, once per process: the [laws] table of TOML files, the convex guidance laws and the
+# online-barrier (OTBU) laws by name
 # (their controller, and cvxpy, are imported only when a flight builds one)
 register_laws_table()
 register_mpc_laws()
+register_otbu_laws()
 
 __all__ = ["Config", "ConfigError", "LAWS", "guidance_function", "load_config", "simulate"]
 __version__ = "0.1.0"

@@ -18,7 +18,6 @@ import numpy as np
 
 from mss_casadi.lcvx.autotf import auto_tf, fly
 from mss_casadi.model.config import Config
-from mss_casadi.validate import AUTO_TF
 
 __all__ = ["DEFAULT_TIMES", "tf_curves"]
 
@@ -60,7 +59,7 @@ def tf_curves(
     from mss_casadi.lcvx.formulation import LCVXProblem
 
     sc = cfg.scenario
-    fixed = float(fixed_tf if fixed_tf is not None else (sc.t_f if sc.t_f != AUTO_TF else 100.0))
+    fixed = float(fixed_tf if fixed_tf is not None else (100.0 if isinstance(sc.t_f, str) else sc.t_f))
     prob = LCVXProblem(cfg.vehicle, cfg.planet, n_nodes=n_nodes)
     free = prob.solve_free_tf(sc.r0, sc.v0, cfg.vehicle.m0, verify=False)
     t_min = float(free.tf_search.get("tf_min_s", math.nan)) if free.tf_search else math.nan

@@ -52,7 +52,7 @@ from mss_casadi.model.barriers import terrain_model
 from mss_casadi.model.config import Barrier, Config, Scenario, Terrain
 from mss_casadi.model.mapsite import map_site
 from mss_casadi.model.plant import STATE
-from mss_casadi.validate import AUTO_TF, integer
+from mss_casadi.validate import integer
 
 __all__ = [
     "TABLE1_MEAN",
@@ -200,7 +200,7 @@ def rejection_reasons(cfg: Config, x: np.ndarray) -> list[str]:
     clearance, t_min, disc = (
         np.asarray(o).ravel() for o in f(x[:, STATE.r].T, x[:, STATE.v][:, 2], a_max, cfg.planet.g)
     )
-    t_f = cfg.scenario.t_f if cfg.scenario.t_f != AUTO_TF else Scenario.t_f  # "auto": the paper's sample (100 s)
+    t_f = Scenario.t_f if isinstance(cfg.scenario.t_f, str) else cfg.scenario.t_f  # a rule: the paper's (100 s)
     room = map_site(cfg.terrain).room_m if cfg.terrain.map is not None else math.inf
     off = np.max(np.abs(x[:, :2]), axis=1) > room
     reasons = []

@@ -14,7 +14,7 @@ from mss_casadi.model.conditions import NAVIGATION_PRESETS, navigation_preset
 from mss_casadi.model.config import Config, load_config
 from mss_casadi.model.mapsite import resolve_terrain
 from mss_casadi.outputs import DEFAULT_OUT, jsonable, output_dir
-from mss_casadi.validate import AUTO_TF, final_time
+from mss_casadi.validate import AUTO_TF, QUARTIC_TF, TF_RULES, final_time
 
 __all__ = [
     "add_scenario_args",
@@ -283,11 +283,11 @@ def _with_vehicle_args(cfg: Config, args: argparse.Namespace) -> Config:
 def _final_time(text: str):
     """``--tf``'s value: a positive number of seconds or ``auto`` (:func:`mss_casadi.validate.final_time`)."""
     try:
-        return final_time("--tf", text if text.strip().lower() == AUTO_TF else float(text))
+        return final_time("--tf", text if text.strip().lower() in TF_RULES else float(text))
     except (ValueError, ConfigError):
         raise argparse.ArgumentTypeError(
-            f"{text!r} is not a final time; give a number of seconds > 0 or {AUTO_TF} "
-            f"(chosen per initial state and law), e.g. --tf 100 or --tf {AUTO_TF}"
+            f"{text!r} is not a final time; give a number of seconds > 0, {AUTO_TF} "
+            f"(chosen per initial state and law) or {QUARTIC_TF} (energy-optimal t_go + 20 s), e.g. --tf 100"
         ) from None
 
 

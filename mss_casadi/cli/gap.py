@@ -29,12 +29,13 @@ from mss_casadi.cli.common import (
     out_dir,
     print_json,
 )
+from mss_casadi.errors import ConfigError
 from mss_casadi.laws.registry import law_labels
 from mss_casadi.laws.userlaws import resolve_laws
 from mss_casadi.lcvx.common import check_solver
 from mss_casadi.model.config import Config
 from mss_casadi.studies import gap
-from mss_casadi.validate import AUTO_TF
+from mss_casadi.validate import AUTO_TF, QUARTIC_TF
 
 __all__ = ["add_parser", "run", "study_options"]
 
@@ -135,6 +136,10 @@ def study_options(args) -> tuple[Config, dict]:
     n = args.n if args.n is not None else (QUICK_N if args.quick else 300)
     base = config_from_args(args, seed=False, tf=False)  # --seed is the campaign's; --tf is read here
     auto = args.t_f == AUTO_TF or base.scenario.t_f == AUTO_TF  # adds the rows at t_f = auto
+    if QUARTIC_TF in (args.t_f, base.scenario.t_f):
+        raise ConfigError(
+            f"the gap study takes t_f as seconds or {AUTO_TF}, not {QUARTIC_TF}; give e.g. --tf 100 or --tf {AUTO_TF}"
+        )
     if base.scenario.t_f == AUTO_TF:  # the fixed-t_f rows (and their reference) need a number: the paper's
         base = base.with_(scenario={"t_f": 100.0})
     if args.t_f is not None and args.t_f != AUTO_TF:

@@ -58,6 +58,7 @@ __all__ = [
     "law_labels",
     "check_law",
     "guidance_expressions",
+    "law_outputs",
     "guidance_function",
     "user_function",
     "make_controller",
@@ -386,13 +387,35 @@ def guidance_expressions(law: str, cfg: Config, t, r, v, m, *, literal_gravity: 
     literal_gravity : bool, optional
         Subtract g once more, the literal eq. (accMain) (docs/deviations.md, deviation 1; default False).
     """
+    d = barrier_distances(r, cfg.terrain, cfg.barrier)
+    b = cfg.barrier
+    p = divert_term(d, ca.DM(b.l1), ca.DM(b.l2), ca.DM(b.l3))
+    return law_outputs(law, cfg, t, r, v, m, d, p, literal_gravity=literal_gravity)
+
+
+def law_outputs(law: str, cfg: Config, t, r, v, m, d, p, *, literal_gravity: bool = False) -> dict:
+    """The outputs of ``law`` at (t, r, v, m) with the barrier distances ``d`` and the divert term ``p`` given.
+
+    :func:`guidance_expressions` is this with the paper's barriers (eq. (rho_ij), the vertical barrier);
+    a law whose barriers come from elsewhere (the online barriers of :mod:`mss_casadi.laws.otbu`) passes its own.
+
+    Parameters
+    ----------
+    law : str
+        Registered law name.
+    cfg : Config
+        The run's configuration.
+    t, r, v, m : casadi.SX
+        Time [s], position [m], velocity [m/s] and mass [kg].
+    d, p : casadi.SX
+        Barrier distances d (3) [m] and divert term p (3) [m/s^2] (eq. (p_i)).
+    literal_gravity : bool, optional
+        As for :func:`guidance_expressions`.
+    """
     spec = get_law(law)
     g = ca.DM(cfg.planet.gravity)
     t_go = time_to_go(t, cfg.scenario.t_f, cfg.simulation.t_go_min)
     zz = zem_zev_acceleration(r, v, g, t_go)
-    d = barrier_distances(r, cfg.terrain, cfg.barrier)
-    b = cfg.barrier
-    p = divert_term(d, ca.DM(b.l1), ca.DM(b.l2), ca.DM(b.l3))
     s1, s2 = sliding_surfaces(r, v, t_go, (spec.Lambda or _diagnostic_lambda)(cfg))
     if spec.function is not None or spec.controller is not None:
         shared = dict(zem_zev=zz, s1=s1, s2=s2, p=p, d=d)

@@ -44,7 +44,6 @@ from mss_casadi.errors import ConfigError
 from mss_casadi.laws.builtin import LAWS
 from mss_casadi.laws.registry import Law, get_law, guidance_function, law_names, register_law
 from mss_casadi.model.config import Config, register_table_loader
-from mss_casadi.validate import AUTO_TF
 
 __all__ = [
     "register_laws_table",
@@ -451,7 +450,7 @@ def check_laws(names: Sequence[str], cfg: Config) -> None:
         where = f"guidance law {n!r} ({law.source or 'registered in Python'})"
         sc = cfg.scenario
         try:  # t_f = "auto" is chosen per run: the form is checked at the paper's 100 s
-            a = guidance_function(n, cfg if sc.t_f != AUTO_TF else cfg.with_(scenario={"t_f": 100.0}))(
+            a = guidance_function(n, cfg if not isinstance(sc.t_f, str) else cfg.with_(scenario={"t_f": 100.0}))(
                 0.0, ca.DM(sc.r0), ca.DM(sc.v0), cfg.vehicle.m0
             )[0]
         except ConfigError:

@@ -42,8 +42,9 @@ from dataclasses import dataclass, field
 from mss_casadi.errors import ConfigError
 from mss_casadi.model.conditions import Navigation
 from mss_casadi.model.config import Config
+from mss_casadi.model.published import OTBU_TF_BUFFER_S
 from mss_casadi.status import LANDED
-from mss_casadi.validate import AUTO_TF
+from mss_casadi.validate import AUTO_TF, QUARTIC_TF
 
 __all__ = [
     "SCAN_FACTORS",
@@ -54,6 +55,8 @@ __all__ = [
     "MIN_TF_NODES",
     "AutoTf",
     "is_auto",
+    "energy_optimal_tgo",
+    "quartic_tf",
     "minimum_tf",
     "fly",
     "auto_tf",
@@ -287,6 +290,72 @@ def resolve_tf(law: str, cfg: Config) -> Config:
     Config
         A configuration with a numeric ``scenario.t_f``.
     """
+    if cfg.scenario.t_f == QUARTIC_TF:
+        return cfg.with_(scenario={"t_f": quartic_tf(cfg)})
     if not is_auto(cfg):
         return cfg
     return cfg.with_(scenario={"t_f": auto_tf(law, cfg).t_f_s})
+
+
+def energy_optimal_tgo(r0, v0, g, r_f=(0.0, 0.0, 0.0), v_f=(0.0, 0.0, 0.0)) -> float:
+    """The energy-optimal time-to-go of Guo, Hawkins & Wie (2011): the smallest non-negative real root of
+    ``D t^4 + A t^2 + B t + C = 0``.
+
+    ``A = -2 (|v0|^2 + v_f . v0 + |v_f|^2)``, ``B = 12 (r_f - r0) . (v0 + v_f)``, ``C = -18 |r_f - r0|^2``,
+    ``D = |g|^2 / 2`` (as Basar & Ghosh's ``tgo_min.py`` solves it).
+
+    Parameters
+    ----------
+    r0, v0 : array_like
+        Initial position [m] and velocity [m/s].
+    g : array_like
+        Gravity vector [m/s^2].
+    r_f, v_f : array_like, optional
+        Target position and velocity (default the site at rest).
+
+    Returns
+    -------
+    float
+        t_go [s].
+
+    Raises
+    ------
+    ConfigError
+        If the quartic has no non-negative real root.
+
+    Examples
+    --------
+    >>> # from rest at h = 1000 m: D t^4 = 18 h^2, t = sqrt(6 h / |g|) = sqrt(6000 / 3.7114)
+    >>> round(energy_optimal_tgo((0.0, 0.0, 1000.0), (0.0, 0.0, 0.0), (0.0, 0.0, -3.7114)), 3)
+    40.207
+    """
+    import numpy as np
+
+    r0, v0, g, r_f, v_f = (np.asarray(a, dtype=float) for a in (r0, v0, g, r_f, v_f))
+    dr = r_f - r0
+    A = -2.0 * (v0 @ v0 + v_f @ v0 + v_f @ v_f)
+    B = 12.0 * dr @ (v0 + v_f)
+    C = -18.0 * dr @ dr
+    D = 0.5 * g @ g
+    roots = [z.real for z in np.roots([D, 0.0, A, B, C]) if abs(z.imag) < 1e-9 and z.real >= 0]
+    if not roots:
+        raise ConfigError(f"the energy-optimal t_go quartic has no non-negative real root for r0 {r0}, v0 {v0}")
+    return float(min(roots))
+
+
+def quartic_tf(cfg: Config) -> float:
+    """t_f = ``"quartic"``: the energy-optimal t_go (:func:`energy_optimal_tgo`) of the initial state plus the
+    authors' 20 s divert buffer (:data:`~mss_casadi.model.published.OTBU_TF_BUFFER_S`, their ``tgo_min.py``).
+
+    Parameters
+    ----------
+    cfg : Config
+        The configuration (its initial state and gravity).
+
+    Returns
+    -------
+    float
+        t_f [s].
+    """
+    sc = cfg.scenario
+    return energy_optimal_tgo(sc.r0, sc.v0, cfg.planet.gravity) + OTBU_TF_BUFFER_S

@@ -556,7 +556,18 @@ def map_report(ms: MapSite, r) -> dict:
 
 
 def map_rows(rep: dict) -> list[tuple[str, str]]:
-    """The text rows of :func:`map_report`."""
+    """The text rows of :func:`map_report`.
+
+    Parameters
+    ----------
+    rep : dict
+        A :func:`map_report`.
+
+    Returns
+    -------
+    list of tuple of (str, str)
+        ``(name, value)`` rows for a text summary.
+    """
     t = rep["terrain"]
     return [
         ("terrain map", f"{t['spec']}, site ({t['site'][0]:g}, {t['site'][1]:g}) m at {t['site_height_m']:.2f} m"),

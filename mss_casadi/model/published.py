@@ -24,6 +24,9 @@ __all__ = [
     "AUTHORS_A_PMAX_FRACTION",
     "AUTHORS_A_PMAX_MASS_MARGIN_KG",
     "PAPER_MC_STATES",
+    "OTBU_PARAMETERS",
+    "OTBU_SCENARIO",
+    "OTBU_TF_BUFFER_S",
 ]
 
 #: Nominal initial position of Sec. 5.2 [m].
@@ -113,3 +116,34 @@ AUTHORS_THRUST_DIVISOR = math.sqrt(3.0)
 AUTHORS_A_PMAX_FRACTION = 0.3
 #: Mass margin of the authors' a_pmax: the mass at which T / m is taken is m0 - 450 kg [kg].
 AUTHORS_A_PMAX_MASS_MARGIN_KG = 450.0
+
+
+#: The online terrain barrier update (OTBU, "Algorithm 1: Adaptive Terrain-safe Landing Algorithm") of Basar &
+#: Ghosh's next work ("Robust and Near-Fuel-Optimal Landing Guidance with Online Terrain Avoidance", manuscript
+#: for IEEE RA-L), as their public code states it (zeeshanbasar/atla_unity_implementation, README section 3.5
+#: and Table "Parameters Reference", ``barriers.py``): safety margin delta [m], switching distance Theta [m],
+#: update intervals Delta t_1 (within Theta of the site) and Delta t_2 [s], H-maxima threshold alpha [m], barrier
+#: order m, and the divert constants l1, l2, l3 (every axis), eq. (3) of their manuscript.
+OTBU_PARAMETERS = {
+    "delta_m": 95.5,
+    "theta_m": 1000.0,
+    "dt_near_s": 0.05,
+    "dt_far_s": 0.1,
+    "alpha_m": 10.0,
+    "order": 0.5,
+    "l1": 1.0,
+    "l2": 9500.0,
+    "l3": 500.0,
+}
+
+#: Their scenario (README and ``main.py`` table), in their map frame (x east, y north, z height) [m, m/s]:
+#: r0, v0 and the landing site r_f.
+OTBU_SCENARIO = {
+    "r0": (704.0, 145.0, 721.0),
+    "v0": (-55.9, 22.9, -83.8),
+    "site": (453.0, 786.0, 145.0),
+}
+
+#: Buffer [s] their final-time rule adds to the energy-optimal t_go of Guo, Hawkins & Wie (2011) for the diverts
+#: (``tgo_min.py``: ``tf = tgo_init(r0, v0, rf, vf) + 20``).
+OTBU_TF_BUFFER_S = 20.0
