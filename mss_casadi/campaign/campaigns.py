@@ -28,8 +28,10 @@ from tqdm import tqdm
 
 from mss_casadi.campaign.executor import (
     SCHEDULER_TIMEOUT_S,
+    RunTimeLimitError,
     check_workers,
     error_text,
+    limited,
     raise_if_interrupted,
     run_tasks,
     scheduler_client,
@@ -87,8 +89,12 @@ def run_chunk(task: Task) -> list[RunRow]:
     ensure_laws((law,), ccfg.law_sources)  # a worker process re-loads a user law from its source
     cfgs = [run_config(ccfg, st, case, law) for st in task.states]  # law: resolves t_f = "auto"
     if ccfg.integrator == "fast":
-        try:
-            summaries = simulate_many(law, cfgs, steps_per_period=ccfg.steps_per_period, batch=len(cfgs))
+        try:  # a batch of n runs is given the time limit of n runs
+            summaries = limited(
+                lambda: simulate_many(law, cfgs, steps_per_period=ccfg.steps_per_period, batch=len(cfgs)),
+                len(cfgs),
+                "the run" if len(cfgs) == 1 else f"the batch of {len(cfgs)} runs",
+            )
             return [summary_row(ccfg, law, case, st, s) for st, s in zip(task.states, summaries)]
         except Exception:  # isolate the failing run: a run's result does not depend on its batch
             raise_if_interrupted()
@@ -99,9 +105,9 @@ def run_chunk(task: Task) -> list[RunRow]:
     for st, c in zip(task.states, cfgs):
         t0 = time.perf_counter()
         try:
-            rows.append(summary_row(ccfg, law, case, st, simulate(law, c).summary))
+            rows.append(summary_row(ccfg, law, case, st, limited(lambda c=c: simulate(law, c)).summary))
         except Exception as exc:  # recorded, the campaign goes on
-            raise_if_interrupted()
+            _raise_if_interrupted(exc)
             rows.append(failed_row(ccfg, law, case, st, error_text(exc), time.perf_counter() - t0))
     return rows
 
@@ -111,8 +117,15 @@ def _run_task_safely(task: Task) -> list[RunRow]:
     try:
         return run_chunk(task)
     except Exception as exc:
-        raise_if_interrupted()
+        _raise_if_interrupted(exc)
         return task.failed_rows(error_text(exc), (time.perf_counter() - t0) / max(1, len(task.states)))
+
+
+def _raise_if_interrupted(exc: Exception) -> None:
+    """After a failed run: KeyboardInterrupt if a Ctrl-C is pending (the error may be CasADi's form of it), unless
+    the run outlived its time limit (a failure of its own, recorded)."""
+    if not isinstance(exc, RunTimeLimitError):
+        raise_if_interrupted()
 
 
 def plan_tasks(

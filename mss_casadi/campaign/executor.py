@@ -15,8 +15,15 @@ whichever executor runs them:
   run themselves only, a task Dask loses gives ``task.failed_rows(reason)``.
 
 Ctrl-C while the results are read finishes the task at hand (its result is
-delivered and stored by the caller), then stops; a second Ctrl-C stops at
-once. :func:`run_tasks` adds the caller's store and one progress bar.
+delivered and stored by the caller), then stops, saying so on stderr; a second
+Ctrl-C stops at once. :func:`run_tasks` adds the caller's store and one
+progress bar. A Dask cluster left with no workers is said on stderr (the
+campaign waits for one).
+
+Each campaign run has a wall-clock time limit (:func:`time_limit`, default
+:data:`RUN_TIME_LIMIT_S`, :func:`set_run_time_limit`): a run that outlives it
+(a law in an endless loop) is a failed run saying so. Pool workers send their
+stdout to stderr: the program's output on stdout is the parent's alone.
 """
 
 from __future__ import annotations
@@ -35,12 +42,19 @@ import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import closing, contextmanager, suppress
 
-from mss_casadi.errors import ConfigError
+from mss_casadi.errors import ConfigError, RunTimeLimit
 from mss_casadi.status import FAILED
-from mss_casadi.validate import integer
+from mss_casadi.validate import integer, positive
 
 __all__ = [
     "SCHEDULER_TIMEOUT_S",
+    "RUN_TIME_LIMIT_S",
+    "FIRST_CTRL_C",
+    "RunTimeLimitError",
+    "set_run_time_limit",
+    "run_time_limit",
+    "time_limit",
+    "limited",
     "run_task",
     "error_text",
     "raise_if_interrupted",
@@ -59,6 +73,17 @@ SCHEDULER_TIMEOUT_S = 5.0
 PARENT_POLL_S = 0.5
 _NAN = float("nan")
 _PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
+#: Default wall-clock time limit of one campaign run [s]. Measured on 2 shared cores: the slowest built-in run is
+#: lcvx-mpc-free's, 8 s with the campaign integrator (5 s with CVODES); the slowest first run of a process, the
+#: campaign model's compile with an empty cache included, 27 s (mss-otalg). 300 s is 11 times that.
+RUN_TIME_LIMIT_S = 300.0
+#: What the first Ctrl-C of a campaign prints on stderr.
+FIRST_CTRL_C = "finishing the runs in flight; Ctrl-C again to stop now"
+#: Seconds between looks at a Dask cluster's workers while no result arrives.
+DASK_WORKER_POLL_S = 2.0
+#: Seconds between a timed-out run's repeated alarms (CasADi may turn one into an error and carry on).
+_REALARM_S = 1.0
+_run_limit: list[float | None] = [RUN_TIME_LIMIT_S]  # this process's per-run time limit (set_run_time_limit)
 _log = logging.getLogger(__name__)
 _warned: set[tuple[int, int]] = set()
 
@@ -108,6 +133,9 @@ class _Interrupt:
         if cls.requested:
             raise KeyboardInterrupt
         cls.requested = True
+        with suppress(Exception):  # the message must not break the campaign (a closed stderr)
+            sys.stderr.write(f"\n{FIRST_CTRL_C}\n")
+            sys.stderr.flush()
 
 
 def raise_if_interrupted() -> None:
@@ -130,9 +158,169 @@ def _deferred_interrupts():
         _Interrupt.requested = False
 
 
-def _worker_init(parent: int) -> None:
-    """Pool worker initializer: Ctrl-C is the parent's to handle; the worker exits when ``parent`` dies."""
+# ------------------------------------------------------------ time limit
+class RunTimeLimitError(Exception):
+    """A campaign run outlived its time limit: the reason of its failed row."""
+
+
+def set_run_time_limit(seconds: float | None) -> float | None:
+    """Set this process's wall-clock time limit of one campaign run [s] (None: none); returns the old one.
+
+    Pool workers get the limit of the process that starts the pool.
+
+    Parameters
+    ----------
+    seconds : float or None
+        A number > 0 [s]; None: no limit.
+
+    Returns
+    -------
+    float or None
+        The limit before.
+
+    Raises
+    ------
+    ConfigError
+        ``seconds`` is not a number > 0.
+    """
+    old = _run_limit[0]
+    _run_limit[0] = None if seconds is None else positive("run time limit [s]", seconds)
+    return old
+
+
+def run_time_limit() -> float | None:
+    """This process's wall-clock time limit of one campaign run [s] (None: none; default :data:`RUN_TIME_LIMIT_S`)."""
+    return _run_limit[0]
+
+
+class _Clock:
+    """One :func:`time_limit` block: whether its alarm may fire (``active``) and whether it fired (``expired``)."""
+
+    def __init__(self, seconds: float | None) -> None:
+        self.seconds, self.active, self.expired = seconds, True, False
+        self.timer: threading.Timer | None = None
+
+    def fire(self, *_args) -> None:
+        if self.active:
+            self.expired = True
+            raise RunTimeLimit(f"{self.seconds:g} s")
+
+
+@contextmanager
+def time_limit(seconds: float | None) -> Iterator[_Clock]:
+    """A block given ``seconds`` of wall-clock time: then :class:`~mss_casadi.errors.RunTimeLimit` is raised in it,
+    again every second until it ends (CasADi turns an exception raised during its evaluation into its own error).
+
+    The main thread uses SIGALRM (an endless loop or a sleep is interrupted); another thread (a Dask worker's) an
+    asynchronous exception (an endless Python loop is interrupted, a sleep in C only when it returns). The yielded
+    clock's ``expired`` tells whether the limit was reached.
+
+    Parameters
+    ----------
+    seconds : float or None
+        The limit [s]; None: no limit.
+
+    Yields
+    ------
+    _Clock
+        ``expired``: the limit was reached.
+    """
+    clock = _Clock(seconds)
+    if seconds is None:
+        yield clock
+        return
+    if threading.current_thread() is threading.main_thread() and hasattr(signal, "setitimer"):
+        old = signal.signal(signal.SIGALRM, clock.fire)
+        signal.setitimer(signal.ITIMER_REAL, seconds, _REALARM_S)
+        try:
+            yield clock
+        finally:
+            clock.active = False
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, old)
+        return
+    with _async_limit(clock, threading.get_ident()):
+        yield clock
+
+
+@contextmanager
+def _async_limit(clock: _Clock, thread: int) -> Iterator[None]:
+    """:func:`time_limit` in a thread that is not the main one: a timer raises RunTimeLimit in ``thread``."""
+    lock = threading.Lock()
+    set_exc = ctypes.pythonapi.PyThreadState_SetAsyncExc
+
+    def fire() -> None:
+        with lock:
+            if not clock.active:
+                return
+            clock.expired = True
+            set_exc(ctypes.c_ulong(thread), ctypes.py_object(RunTimeLimit))
+            clock.timer = threading.Timer(_REALARM_S, fire)
+            clock.timer.daemon = True
+            clock.timer.start()
+
+    clock.timer = threading.Timer(clock.seconds or 0.0, fire)
+    clock.timer.daemon = True
+    clock.timer.start()
+    try:
+        yield
+    finally:
+        with lock:
+            clock.active = False
+            if clock.timer is not None:
+                clock.timer.cancel()
+            if clock.expired:  # an exception not raised yet must not fall on the caller
+                set_exc(ctypes.c_ulong(thread), None)
+
+
+def limited(call: Callable[[], object], runs: int = 1, what: str = "the run"):
+    """``call()`` under the time limit of ``runs`` campaign runs (:func:`run_time_limit` each).
+
+    Parameters
+    ----------
+    call : callable
+        The work, no arguments.
+    runs : int, optional
+        Runs it holds (default 1): its limit is ``runs`` times a run's.
+    what : str, optional
+        The work in the message (default "the run").
+
+    Returns
+    -------
+    object
+        What ``call()`` returns.
+
+    Raises
+    ------
+    RunTimeLimitError
+        The limit was reached (whatever ``call`` raised or returned after it).
+    """
+    limit = _run_limit[0]
+    seconds = None if limit is None else limit * max(1, runs)
+    try:
+        with time_limit(seconds) as clock:
+            out = call()
+    except (Exception, RunTimeLimit):
+        if not clock.expired:
+            raise
+        out = None
+    if clock.expired:
+        raise RunTimeLimitError(
+            f"{what} did not finish within its time limit of {seconds:g} s (wall clock; a law in an endless loop?): "
+            f"fix the law, or raise the limit (--run-time-limit SECONDS, set_run_time_limit)"
+        )
+    return out
+
+
+def _worker_init(parent: int, limit: float | None = RUN_TIME_LIMIT_S) -> None:
+    """Pool worker initializer: Ctrl-C is the parent's to handle; the worker exits when ``parent`` dies; its stdout
+    (Python's and the C library's) goes to stderr; its runs have the parent's time ``limit``."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _run_limit[0] = limit
+    with suppress(OSError, ValueError, AttributeError):  # a law's prints must not mix with the parent's stdout
+        sys.stdout.flush()
+        os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
+    sys.stdout = sys.stderr
     if sys.platform.startswith("linux"):  # the kernel's SIGKILL when the parent dies, even inside a long CasADi call
         with suppress(OSError, AttributeError):
             ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
@@ -173,7 +361,7 @@ def _pool(tasks: Iterator, workers: int, run: Callable) -> Iterator:
     exhausted, breaks = False, 0
     while pending or not exhausted:
         ex = cf.ProcessPoolExecutor(
-            max_workers=workers, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),)
+            max_workers=workers, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(), _run_limit[0])
         )
         retry, futs, broken = list(pending), {}, False
         try:
@@ -306,6 +494,12 @@ def scheduler_client(address: str | None, timeout: float = SCHEDULER_TIMEOUT_S):
             client.close()
 
 
+def _run_dask_task(task, limit: float | None):
+    """A Dask worker's runner: ``task.run()`` under the campaign's per-run time ``limit``."""
+    _run_limit[0] = limit
+    return task.run()
+
+
 def _dask(tasks: Iterable, client) -> Iterator[list[dict]]:
     import distributed
 
@@ -317,16 +511,22 @@ def _dask(tasks: Iterable, client) -> Iterator[list[dict]]:
     source = iter(tasks)
     futs: dict = {}
     flow = distributed.as_completed(loop=client.loop)
+    watch = _WorkerWatch(client)
 
     def top_up() -> None:
         for t in itertools.islice(source, max(0, limit - len(futs))):
-            fut = client.submit(run_task, t, pure=False)
+            fut = client.submit(_run_dask_task, t, _run_limit[0], pure=False)
             futs[fut] = t
             flow.add(fut)
 
     try:
         top_up()
-        for fut in flow:
+        while not flow.is_empty():
+            if not flow.has_ready():  # nothing finished: is anyone left to run the tasks?
+                time.sleep(0.05)
+                watch.look(len(futs))
+                continue
+            fut = next(flow)
             task = futs.pop(fut)
             try:
                 rows = fut.result()
@@ -337,6 +537,34 @@ def _dask(tasks: Iterable, client) -> Iterator[list[dict]]:
     finally:
         for f in futs:
             f.cancel()
+
+
+class _WorkerWatch:
+    """Says on stderr, once each time it happens, that a Dask cluster has no workers left (the campaign waits)."""
+
+    def __init__(self, client) -> None:
+        self.client, self.last, self.warned = client, time.monotonic(), False
+
+    def look(self, waiting: int) -> None:
+        if time.monotonic() - self.last < DASK_WORKER_POLL_S:
+            return
+        self.last = time.monotonic()
+        try:
+            workers = len(self.client.nthreads())
+        except Exception as exc:  # the scheduler is gone too
+            workers, why = 0, f"cannot reach its scheduler ({error_text(exc)})"
+        else:
+            why = "has no workers left"
+        if workers and self.warned:
+            self.warned = False
+            sys.stderr.write(f"the Dask cluster has {workers} worker(s) again; the campaign goes on\n")
+        elif not workers and not self.warned:
+            self.warned = True
+            address = getattr(getattr(self.client, "scheduler", None), "address", "") or "the scheduler"
+            sys.stderr.write(
+                f"\nthe Dask cluster at {address} {why}: {waiting} task(s) wait for a worker; start one "
+                f"(dask worker {address}) or press Ctrl-C (finished runs are stored; run the command again to resume)\n"
+            )
 
 
 def default_workers() -> int:

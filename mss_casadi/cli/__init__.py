@@ -15,7 +15,7 @@ import argparse
 import importlib
 import sys
 
-from mss_casadi.cli.common import check_options
+from mss_casadi.cli.common import check_options, run_options
 from mss_casadi.errors import ConfigError
 
 __all__ = ["main", "COMMANDS"]
@@ -81,7 +81,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         check_options(args)
-        return int(args.func(args) or 0)
+        with run_options(args):  # --run-time-limit
+            return int(args.func(args) or 0)
     except ConfigError as exc:
         print(f"mss-casadi {args.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
+from mss_casadi.campaign.executor import RUN_TIME_LIMIT_S, set_run_time_limit
 from mss_casadi.errors import ConfigError
 from mss_casadi.model.barriers import check_config
 from mss_casadi.model.conditions import NAVIGATION_PRESETS, navigation_preset
@@ -24,6 +27,7 @@ __all__ = [
     "count",
     "real",
     "add_workers_option",
+    "run_options",
     "check_options",
     "OUT_HELP",
     "add_vehicle_args",
@@ -322,7 +326,8 @@ def _with_tf_arg(cfg: Config, args: argparse.Namespace) -> Config:
 
 
 def add_workers_option(p: argparse.ArgumentParser) -> None:
-    """Add --workers: processes of the campaign executor (default all cores; 0 runs in this process).
+    """Add --workers (processes of the campaign executor, default all cores; 0 runs in this process) and
+    --run-time-limit (:func:`mss_casadi.campaign.executor.set_run_time_limit`, applied by :func:`run_options`).
 
     Parameters
     ----------
@@ -335,6 +340,33 @@ def add_workers_option(p: argparse.ArgumentParser) -> None:
         metavar="W",
         help="processes (default: all cores; 0: run in this process)",
     )
+    p.add_argument(
+        "--run-time-limit",
+        **real(RUN_TIME_LIMIT_S, lo=0, what="seconds of wall clock per run"),
+        metavar="S",
+        help=f"a run still going after S seconds is a failed run saying so (default {RUN_TIME_LIMIT_S:g}; a batch "
+        f"of n runs of the campaign integrator gets n times S)",
+    )
+
+
+@contextlib.contextmanager
+def run_options(args: argparse.Namespace) -> Iterator[None]:
+    """A block with this process's per-run time limit from ``--run-time-limit`` (:func:`add_workers_option`), if
+    given; the limit before is restored at its end.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed arguments.
+    """
+    if getattr(args, "run_time_limit", None) is None:
+        yield
+        return
+    old = set_run_time_limit(args.run_time_limit)
+    try:
+        yield
+    finally:
+        set_run_time_limit(old)
 
 
 def config_from_args(args: argparse.Namespace, *, seed: bool = True, tf: bool = True) -> Config:

@@ -45,6 +45,7 @@ def _integrator(law: str, cfg: Config, n_out: int) -> ca.Function:
         "max_num_steps": so.max_steps,
         "print_stats": False,
         "show_eval_warnings": False,
+        "disable_internal_warnings": True,
     }
     grid = np.linspace(0.0, 1.0, n_out + 1)[1:]
     dae = {"t": s, "x": x, "p": ca.vertcat(p, t0, L), "ode": ode}

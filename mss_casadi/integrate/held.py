@@ -25,6 +25,7 @@ from mss_casadi.errors import ConfigError
 from mss_casadi.integrate.closedloop import runtime_arguments, sampled
 from mss_casadi.laws.registry import controller_command, get_law, guidance_function, make_controller
 from mss_casadi.laws.runparams import RuntimeModel
+from mss_casadi.laws.usercode import law_code
 from mss_casadi.model.conditions import check_navigation, guidance_period, navigation_draws
 from mss_casadi.model.config import Config
 from mss_casadi.model.plant import STATE
@@ -170,7 +171,10 @@ class Guide:
     def controller_stats(self) -> dict | None:
         """The controller's per-run record, its ``stats()`` (a dict; e.g. lcvx-mpc's re-plans), None without one."""
         fn = getattr(self.controller, "stats", None)
-        return dict(fn()) if callable(fn) else None
+        if not callable(fn):
+            return None
+        with law_code():  # the user's code
+            return dict(fn())
 
     def initial_state(self, cfg: Config) -> tuple[np.ndarray, np.ndarray]:
         """(x(0), a_hold of update 0): the scenario's state with the lag state at the first held command.

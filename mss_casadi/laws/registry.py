@@ -38,6 +38,7 @@ import numpy as np
 from mss_casadi.errors import ConfigError
 from mss_casadi.laws.expressions import sliding_surfaces, time_to_go, zem_zev_acceleration
 from mss_casadi.laws.runparams import TF_FIELD, bind, gain_fields
+from mss_casadi.laws.usercode import law_code, raised
 from mss_casadi.model.barriers import barrier_distances, divert_term
 from mss_casadi.model.config import Config
 from mss_casadi.model.sections import Section
@@ -444,11 +445,12 @@ def user_function(law: str, cfg: Config) -> ca.Function:
     if spec.function is None:
         raise ConfigError(f"{where} is not a law given by function (Law.from_function)")
     try:
-        F = spec.function(cfg)
+        with law_code():  # the user's code: its prints go to stderr, its sys.exit is an error of the law
+            F = spec.function(cfg)
     except ConfigError:
         raise
     except Exception as exc:  # a user's code: say whose it is and what it raised
-        raise ConfigError(f"{where}: building it for the configuration raised {type(exc).__name__}: {exc}") from exc
+        raise ConfigError(f"{where}: building it for the configuration raised {raised(exc)}") from exc
     if not isinstance(F, ca.Function):
         raise ConfigError(
             f"{where}: NAME(cfg) must return a casadi.Function of (t, r, v, m), got {type(F).__name__}; "
@@ -485,18 +487,19 @@ def make_controller(law: str, cfg: Config):
     if spec.controller is None:
         raise ConfigError(f"{where} is not a controller law (Law.from_controller)")
     try:
-        obj: typing.Any = spec.controller(cfg)  # a user's object: called, maybe with reset() and rate_hz
-        if isinstance(obj, ca.Function) or not callable(obj):
-            raise ConfigError(
-                f"{where}: NAME(cfg) must return a controller object called as obj(t, r, v, m) -> a_cmd, got "
-                f"{type(obj).__name__}; give the object a __call__(self, t, r, v, m) method"
-            )
-        if callable(getattr(obj, "reset", None)):
-            obj.reset()
+        with law_code():  # the user's code: its prints go to stderr, its sys.exit is an error of the law
+            obj: typing.Any = spec.controller(cfg)  # a user's object: called, maybe with reset() and rate_hz
+            if isinstance(obj, ca.Function) or not callable(obj):
+                raise ConfigError(
+                    f"{where}: NAME(cfg) must return a controller object called as obj(t, r, v, m) -> a_cmd, got "
+                    f"{type(obj).__name__}; give the object a __call__(self, t, r, v, m) method"
+                )
+            if callable(getattr(obj, "reset", None)):
+                obj.reset()
     except ConfigError:
         raise
     except Exception as exc:  # a user's code: say whose it is and what it raised
-        raise ConfigError(f"{where}: building the controller raised {type(exc).__name__}: {exc}") from exc
+        raise ConfigError(f"{where}: building the controller raised {raised(exc)}") from exc
     return obj
 
 
@@ -515,10 +518,12 @@ def controller_command(obj, law: str, t: float, r, v, m: float) -> np.ndarray:
         Position [m] and velocity [m/s] (as the navigation sees them).
     """
     try:
-        a = np.asarray(obj(float(t), np.array(r, dtype=float), np.array(v, dtype=float), float(m)), dtype=float)
+        with law_code():  # the user's code: its prints go to stderr, its sys.exit is an error of the law
+            a = np.asarray(obj(float(t), np.array(r, dtype=float), np.array(v, dtype=float), float(m)), dtype=float)
     except Exception as exc:
+        kind, _, text = raised(exc).partition(": ")
         raise ConfigError(
-            f"guidance law {law!r}: the controller raised {type(exc).__name__} at t = {t:.3f} s: {exc}"
+            f"guidance law {law!r}: the controller raised {kind} at t = {t:.3f} s{': ' + text if text else ''}"
         ) from exc
     if a.size != 3:
         raise ConfigError(

@@ -8,7 +8,8 @@ further outputs are optional and named from :data:`mss_casadi.laws.registry.OUTP
 * a spec ``path/to/file.py:NAME`` or ``package.module:NAME`` (:func:`load_law`, every ``--law`` /
   ``--laws`` option through :func:`resolve_laws`);
 * a top-level ``[laws]`` table of a TOML configuration, ``name = "spec"`` (paths relative to the
-  TOML file; :func:`load_table`, run by :func:`mss_casadi.model.config.load_config`);
+  TOML file; :func:`load_table`, run by :func:`mss_casadi.model.config.load_config`, notes the entries, each
+  loaded when a command names it);
 * in Python, ``laws.registry.register_law(Law.from_function(...))``;
 * an installed package's entry point of the group :data:`ENTRY_POINT_GROUP`
   (``my-law = "my_pkg.laws:my_law"``), looked up when a law name is not registered.
@@ -22,7 +23,8 @@ not share the parent's registry) and which campaign identities record (:func:`id
 Bad laws are a one-line :class:`~mss_casadi.errors.ConfigError` naming the law, its source and the
 fix: a missing file or module, a missing name, an object that is not callable, or that raises when
 built (at load); the wrong form or a non-finite ``a_cmd`` at the initial state (:func:`check_laws`,
-where a run or campaign starts).
+where a run or campaign starts). A law's code runs under :class:`mss_casadi.laws.usercode.law_code`: its prints go
+to stderr, its ``sys.exit`` is an error of the law.
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ import casadi as ca
 from mss_casadi.errors import ConfigError
 from mss_casadi.laws.builtin import LAWS
 from mss_casadi.laws.registry import Law, get_law, guidance_function, law_names, register_law
+from mss_casadi.laws.usercode import law_code, raised
 from mss_casadi.model.config import Config, register_table_loader
 from mss_casadi.validate import AUTO_TF
 
@@ -69,6 +72,9 @@ _SOURCE_RE = re.compile(r"(?P<spec>.+) sha256=(?P<sha>[0-9a-f]*)")
 _FIX = "give FILE.py:NAME or package.module:NAME, e.g. --law examples/zem_zev.py:zem_zev"
 #: Laws loaded in this process: (source, name asked for) -> law name (re-loading one is a no-op).
 _LOADED: dict[tuple[str, str | None], str] = {}
+#: ``[laws]`` entries of the configurations read in this process: name -> (spec, folder of the TOML file); each is
+#: loaded when a command names it (:func:`resolve_law`), not when its configuration is read.
+_TABLE: dict[str, tuple[str, Path]] = {}
 
 
 def is_spec(text: str) -> bool:
@@ -122,25 +128,8 @@ def _locate(spec: str, base_dir: str | Path | None) -> tuple[str, str, Path | No
 def _import(target: str, path: Path | None, sha: str, spec: str):
     """The module of ``target``: a file executed under a name of its hash, or an imported module."""
     try:
-        if path is None:
-            return importlib.import_module(target)
-        modname = f"_mss_casadi_user_{re.sub(r'[^0-9a-zA-Z_]', '_', path.stem)}_{sha[:16]}"
-        if modname in sys.modules:
-            return sys.modules[modname]
-        folder = str(path.parent)
-        if folder not in sys.path:  # as for a script: the file's own folder is importable (its helper modules)
-            sys.path.append(folder)
-        mspec = importlib.util.spec_from_file_location(modname, path)
-        if mspec is None or mspec.loader is None:  # no loader for its suffix (e.g. a .txt file)
-            raise ImportError(f"no Python loader for {str(path)!r} (a law file is FILE.py)")
-        module = importlib.util.module_from_spec(mspec)
-        sys.modules[modname] = module  # dataclasses and pickling look a module up by name
-        try:
-            mspec.loader.exec_module(module)
-        except BaseException:
-            del sys.modules[modname]
-            raise
-        return module
+        with law_code():  # the user's code: its prints go to stderr, its sys.exit is an error of the law
+            return _exec(target, path, sha)
     except ModuleNotFoundError as exc:
         if path is None and exc.name and (target == exc.name or target.startswith(exc.name + ".")):
             raise ConfigError(
@@ -151,7 +140,30 @@ def _import(target: str, path: Path | None, sha: str, spec: str):
             f"law {spec!r}: loading it raised ModuleNotFoundError: {exc}; install what it imports"
         ) from None
     except Exception as exc:  # the user's code: say whose it is
-        raise ConfigError(f"law {spec!r}: loading it raised {type(exc).__name__}: {exc}; fix the file") from None
+        raise ConfigError(f"law {spec!r}: loading it raised {raised(exc)}; fix the file") from None
+
+
+def _exec(target: str, path: Path | None, sha: str):
+    """:func:`_import`'s module, the user's code run."""
+    if path is None:
+        return importlib.import_module(target)
+    modname = f"_mss_casadi_user_{re.sub(r'[^0-9a-zA-Z_]', '_', path.stem)}_{sha[:16]}"
+    if modname in sys.modules:
+        return sys.modules[modname]
+    folder = str(path.parent)
+    if folder not in sys.path:  # as for a script: the file's own folder is importable (its helper modules)
+        sys.path.append(folder)
+    mspec = importlib.util.spec_from_file_location(modname, path)
+    if mspec is None or mspec.loader is None:  # no loader for its suffix (e.g. a .txt file)
+        raise ImportError(f"no Python loader for {str(path)!r} (a law file is FILE.py)")
+    module = importlib.util.module_from_spec(mspec)
+    sys.modules[modname] = module  # dataclasses and pickling look a module up by name
+    try:
+        mspec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[modname]
+        raise
+    return module
 
 
 def _law_name(attr: str, obj, name: str | None) -> str:
@@ -163,13 +175,13 @@ def _law_of(name: str, obj, source: str, attr: str) -> Law:
     """The registry entry of ``obj``: a function law, or (``NAME(cfg)`` gives a callable) a controller."""
     where = f"guidance law {name!r} ({source})"
     try:
-        built = obj(Config())
+        with law_code():
+            built = obj(Config())
     except ConfigError:
         raise
     except Exception as exc:  # a user's code
         raise ConfigError(
-            f"{where}: building it, {attr}(cfg) with the default configuration, raised "
-            f"{type(exc).__name__}: {exc}; fix the law"
+            f"{where}: building it, {attr}(cfg) with the default configuration, raised {raised(exc)}; fix the law"
         ) from None
     used = {get_law(n).color for n in law_names()}
     color = getattr(obj, "color", None) or next((c for c in _COLORS if c not in used), _COLORS[0])
@@ -277,7 +289,8 @@ def entry_point_law(name: str) -> str | None:
 
 
 def resolve_law(item: str, *, base_dir: str | Path | None = None) -> str:
-    """The registered name of ``item``: a law name (registered, or an installed entry point) or a spec.
+    """The registered name of ``item``: a law name (a ``[laws]`` entry, registered, or an installed entry point) or a
+    spec; a ``[laws]`` entry or a spec is loaded here.
 
     An unknown name is returned as it is, for the caller's check to name the choices.
 
@@ -295,6 +308,9 @@ def resolve_law(item: str, *, base_dir: str | Path | None = None) -> str:
     """
     if is_spec(item):
         return load_law(item, base_dir=base_dir)
+    if isinstance(item, str) and item in _TABLE:  # a [laws] entry: loaded now that a command uses it
+        spec, folder = _TABLE[item]
+        return load_law(spec, base_dir=folder, name=item)
     if item in law_names():
         return item
     found = entry_point_law(item) if isinstance(item, str) else None
@@ -320,7 +336,10 @@ def resolve_laws(items: Iterable[str] | None, *, base_dir: str | Path | None = N
 
 
 def load_table(table, base_dir: Path) -> None:
-    """Register the laws of a TOML ``[laws]`` table, ``name = "FILE.py:NAME"`` (paths relative to ``base_dir``).
+    """Note the laws of a TOML ``[laws]`` table, ``name = "FILE.py:NAME"`` (paths relative to ``base_dir``).
+
+    Nothing is imported here: an entry is loaded (:func:`load_law`) when a command names it
+    (:func:`resolve_law`), so a command that flies none of the table's laws runs none of their code.
 
     Parameters
     ----------
@@ -332,14 +351,14 @@ def load_table(table, base_dir: Path) -> None:
     Raises
     ------
     ConfigError
-        If ``table`` is not a table, a value is not a string, or :func:`load_law` fails.
+        If ``table`` is not a table or a value is not a string.
     """
     if not isinstance(table, dict):
         raise ConfigError(f'[laws] must be a table of name = "FILE.py:NAME", got {table!r}')
     for key, spec in table.items():
         if not isinstance(spec, str):
             raise ConfigError(f'[laws] {key} = {spec!r} must be a string "FILE.py:NAME" or "package.module:NAME"')
-        load_law(spec, base_dir=base_dir, name=key)
+        _TABLE[key] = (spec, Path(base_dir))
 
 
 def law_sources(names: Sequence[str]) -> tuple[tuple[str, str], ...]:
@@ -451,13 +470,13 @@ def check_laws(names: Sequence[str], cfg: Config) -> None:
         where = f"guidance law {n!r} ({law.source or 'registered in Python'})"
         sc = cfg.scenario
         try:  # t_f = "auto" is chosen per run: the form is checked at the paper's 100 s
-            a = guidance_function(n, cfg if sc.t_f != AUTO_TF else cfg.with_(scenario={"t_f": 100.0}))(
-                0.0, ca.DM(sc.r0), ca.DM(sc.v0), cfg.vehicle.m0
-            )[0]
+            fn = guidance_function(n, cfg if sc.t_f != AUTO_TF else cfg.with_(scenario={"t_f": 100.0}))
+            with law_code():  # a casadi.Callback in the law runs Python
+                a = fn(0.0, ca.DM(sc.r0), ca.DM(sc.v0), cfg.vehicle.m0)[0]
         except ConfigError:
             raise
         except Exception as exc:  # CasADi or the user's code
-            text = f"{type(exc).__name__}: {exc}".splitlines()[0][:300]
+            text = raised(exc).splitlines()[0][:300]
             raise ConfigError(f"{where}: evaluating it at the initial state raised {text}; fix the law") from None
         values = [float(x) for x in ca.DM(a).full().ravel()]
         if not all(math.isfinite(x) for x in values):

@@ -642,9 +642,10 @@ def load_config(path: str | Path) -> Config:
     Parameters
     ----------
     path : str or pathlib.Path
-        The file; a ``[laws]`` table in it is loaded first, its paths relative to the file's folder."""
+        The file; a ``[laws]`` table in it is handed to its loader first (its laws are loaded when a command
+        names them), its paths relative to the file's folder."""
     data = read_toml(path)
-    for name in [k for k in data if k in TABLE_LOADERS]:  # [laws]: registered, paths relative to the file
+    for name in [k for k in data if k in TABLE_LOADERS]:  # [laws]: noted, paths relative to the file
         TABLE_LOADERS[name](data.pop(name), Path(path).resolve().parent)
     return config_from_dict(data)
 

@@ -52,6 +52,12 @@ CASES = [
     ("montecarlo-n-zero", ["montecarlo", "--n", "0"], "--n 0 must be a positive integer", "e.g. --n 300"),
     ("montecarlo-n-negative", ["montecarlo", "--n", "-3"], "--n -3", "e.g. --n 300"),
     ("montecarlo-workers-negative", ["montecarlo", "--workers", "-1"], "--workers -1", "0 runs in this process"),
+    (
+        "montecarlo-run-time-limit-zero",
+        ["montecarlo", *SMALL, "--run-time-limit", "0"],
+        "--run-time-limit 0.0 must be a number > 0",
+        "e.g. --run-time-limit 300",
+    ),
     ("montecarlo-seed-negative", ["montecarlo", "--seed", "-1"], "--seed -1", "e.g. --seed 0"),
     ("montecarlo-chunk-zero", ["montecarlo", "--chunk", "0"], "--chunk 0", "e.g. --chunk 32"),
     (
