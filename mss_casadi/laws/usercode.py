@@ -26,7 +26,13 @@ __all__ = ["LawExit", "law_code", "raised"]
 
 
 class LawExit(Exception):
-    """A law's code raised ``SystemExit``, a ``KeyboardInterrupt`` no Ctrl-C caused, or another ``BaseException``."""
+    """A law's code raised ``SystemExit``, a ``KeyboardInterrupt`` no Ctrl-C caused, or another ``BaseException``.
+
+    Parameters
+    ----------
+    original : BaseException
+        What the law's code raised (kept as ``original``; the message is :func:`raised` of it).
+    """
 
     def __init__(self, original: BaseException) -> None:
         self.original = original

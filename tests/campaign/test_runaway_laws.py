@@ -124,3 +124,18 @@ def test_a_dask_cluster_with_no_workers_left_is_said(tmp_path):
             proc.communicate()
     assert f"the Dask cluster at {cl.scheduler_address} has no workers left" in err, err
     assert "start one (dask worker" in err
+
+
+@pytest.mark.slow
+def test_on_dask_a_run_that_never_returns_fails_at_its_time_limit(tmp_path):
+    """Dask runs tasks in worker threads: the limit is an asynchronous exception there, not SIGALRM."""
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
+        proc = _start(_argv(tmp_path, "--scheduler", cl.scheduler_address, "--run-time-limit", "3"))
+        try:
+            out, err = proc.communicate(timeout=180)
+        finally:
+            proc.kill()
+    assert proc.returncode == 0, err
+    ((status, reason),) = _rows(tmp_path)
+    assert status == "failed" and "did not finish within its time limit of 3 s" in reason, reason
