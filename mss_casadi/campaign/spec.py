@@ -27,7 +27,7 @@ from mss_casadi.model.config import Config, config_to_toml
 from mss_casadi.outputs import DEFAULT_OUT
 from mss_casadi.validate import integer
 
-__all__ = ["DISPERSIONS", "DEFAULT_DISPERSION", "CASES", "INTEGRATORS", "CampaignConfig", "check_names"]
+__all__ = ["DISPERSIONS", "DEFAULT_DISPERSION", "CASES", "INTEGRATORS", "CampaignConfig", "check_names", "identity_id"]
 
 #: Readings of Table 1's "SD" row (docs/deviations.md, deviation 10).
 DISPERSIONS = ("sd", "variance")
@@ -37,6 +37,24 @@ DEFAULT_DISPERSION = "sd"
 CASES = ("zero", "perturbed")
 #: Integrators: the compiled RK4 campaign integrator or the CVODES reference.
 INTEGRATORS = ("fast", "cvodes")
+
+
+def identity_id(identity: dict) -> str:
+    """The campaign id of an identity (:meth:`CampaignConfig.identity`): the first 16 hex digits of the SHA-256 of
+    its JSON text, keys sorted (the store checks its stored identity against its campaign id with it).
+
+    Parameters
+    ----------
+    identity : dict
+        A campaign's identity (JSON-able).
+
+    Returns
+    -------
+    str
+        The campaign id.
+    """
+    text = json.dumps(identity, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def check_names(
@@ -152,9 +170,8 @@ class CampaignConfig:
 
     @functools.cached_property  # a campaign is frozen: hashed once, not once per run (tasks carry it to workers)
     def campaign_id(self) -> str:
-        """Hash of :meth:`identity`: rows of one campaign id are interchangeable."""
-        text = json.dumps(self.identity(), sort_keys=True)
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        """Hash of :meth:`identity` (:func:`identity_id`): rows of one campaign id are interchangeable."""
+        return identity_id(self.identity())
 
     def with_(self, **changes) -> CampaignConfig:
         return replace(self, **changes)

@@ -19,8 +19,12 @@ campaign what is already there.
 ConfigError naming the file and the fix) when it is empty (0 bytes), not a
 SQLite database, damaged (``PRAGMA quick_check``), a SQLite database that
 is not a store (no ``meta`` table: nothing is written to it), or a store
-with a damaged ``meta`` table, a missing or altered table, or a cell of the
-wrong type. A new store is written under a temporary name and linked into
+with a damaged ``meta`` table, an identity that no longer hashes to its
+campaign id (:func:`~mss_casadi.campaign.spec.identity_id`: an edited one),
+a missing or altered table, or a cell of the wrong type (also a status that
+is no outcome, a controller record that is no JSON object; the message names
+the first such row and the SQL that deletes them, so that their runs are
+computed again). A new store is written under a temporary name and linked into
 place complete, so a store file never lacks its tables or its meta. A read
 or write that fails later is a ConfigError too, saying that the runs stored
 so far are kept in the file.
@@ -64,7 +68,9 @@ from contextlib import closing, contextmanager
 from pathlib import Path
 
 from mss_casadi.campaign.rows import RunRow
+from mss_casadi.campaign.spec import identity_id
 from mss_casadi.errors import ConfigError
+from mss_casadi.status import FLIGHT_OUTCOMES
 
 __all__ = [
     "RunStore",
@@ -262,57 +268,114 @@ def _refusal(path: Path, what: str, fix: str = _MOVE_AWAY) -> ConfigError:
     return ConfigError(f"store {str(path)!r} {what}; {fix}")
 
 
+#: What a cell of these columns must hold beyond its SQL type (the ``(...)`` of a damaged store's message).
+_CELL_RULES = {
+    "status": "an outcome: " + ", ".join(FLIGHT_OUTCOMES),
+    "controller_stats": "a JSON object or NULL",
+}
+#: The columns that name a row of each table in messages.
+_ROW_NAMES = {"runs": ("law", "case_name", "idx"), "rejected_draws": ("draw",)}
+
+
 def _wrong_type(column: str, sql_type: str) -> str:
-    """SQL true where a cell of ``column`` has a storage class its declared type does not allow."""
+    """SQL true where a cell of ``column`` has a storage class its declared type does not allow, or a value its
+    rule (:data:`_CELL_RULES`) does not: a status that is no outcome, a controller record that is no JSON object."""
     if sql_type.startswith("REAL"):
         return f"typeof({column}) IN ('text', 'blob')"
-    if sql_type == _J:
-        return f"typeof({column}) IN ('integer', 'real', 'blob')"
-    return f"typeof({column}) != '{sql_type.split()[0].lower()}'"  # INTEGER / TEXT NOT NULL
+    if sql_type == _J:  # json_type of a valid text only (json_type of malformed JSON is an SQL error)
+        valid = f"CASE WHEN json_valid({column}) THEN {column} ELSE 'null' END"
+        return (
+            f"(typeof({column}) IN ('integer', 'real', 'blob') OR "
+            f"(typeof({column}) = 'text' AND json_type({valid}) IS NOT 'object'))"
+        )
+    wrong = f"typeof({column}) != '{sql_type.split()[0].lower()}'"  # INTEGER / TEXT NOT NULL
+    if column == "status":
+        wrong = f"({wrong} OR {column} NOT IN ({', '.join(repr(s) for s in FLIGHT_OUTCOMES)}))"
+    return wrong
 
 
-def _bad_cells(db: sqlite3.Connection, table: str, columns, campaign_id: str) -> list[tuple[str, int]]:
-    """(column, cells of the wrong type) of the campaign's rows of ``table``; one pass, counted only when found."""
+def _bad_cells(db: sqlite3.Connection, table: str, columns, campaign_id: str) -> tuple[list[tuple[str, int]], str, str]:
+    """(column, bad cells) of the campaign's rows of ``table`` (:func:`_wrong_type`), the first such row (its key
+    columns, :data:`_ROW_NAMES`) and the SQL condition of the bad rows; one pass, counted only when found."""
     wrong = [_wrong_type(c, t) for c, t in columns]
     where = f"campaign_id = ? AND ({' OR '.join(wrong)})"
-    if db.execute(f"SELECT 1 FROM {table} WHERE {where} LIMIT 1", (campaign_id,)).fetchone() is None:
-        return []
+    keys = _ROW_NAMES[table]
+    first = db.execute(f"SELECT {', '.join(keys)} FROM {table} WHERE {where} LIMIT 1", (campaign_id,)).fetchone()
+    if first is None:
+        return [], "", ""
     counts = db.execute(
         f"SELECT {', '.join(f'SUM({w})' for w in wrong)} FROM {table} WHERE {where}", (campaign_id,)
     ).fetchone()
-    return [(c, int(k)) for (c, _), k in zip(columns, counts) if k]
+    bad = [(c, int(k)) for (c, _), k in zip(columns, counts) if k]
+    row = ", ".join(f"{k} {v!r}" for k, v in zip(keys, first))
+    cond = " OR ".join(w for (c, _), w in zip(columns, wrong) if any(c == b for b, _ in bad))
+    return bad, row, cond
 
 
-def _damage(db: sqlite3.Connection, campaign_id: str) -> str | None:
-    """What is wrong with an opened store file (None: it is a sound store), ``campaign_id``'s rows of a file
-    of several campaigns for the cell types. Only reads."""
+def _edited_identity(meta: dict, db: sqlite3.Connection, tables: set[str]) -> str | None:
+    """The campaign id whose stored identity no longer hashes to it (:func:`~mss_casadi.campaign.spec.identity_id`):
+    the file's campaign, or in a file of several campaigns a ``sweep_points`` entry; None if each does."""
+    if meta["campaign_id"] != MULTI_OWNER:
+        entries = [(meta["campaign_id"], meta["identity"])]
+    elif "sweep_points" in tables:
+        entries = db.execute("SELECT campaign_id, identity FROM sweep_points").fetchall()
+    else:
+        entries = []
+    for cid, text in entries:
+        try:
+            if identity_id(json.loads(text)) != cid:
+                return cid
+        except (ValueError, TypeError):
+            return cid
+    return None
+
+
+def _damage(db: sqlite3.Connection, campaign_id: str) -> tuple[str, str] | None:
+    """What is wrong with an opened store file and its fix (None: it is a sound store), ``campaign_id``'s rows of a
+    file of several campaigns for the cells. Only reads."""
     found = [r[0] for r in db.execute("PRAGMA quick_check(1)").fetchall()]
     if found != ["ok"]:
-        return f"is damaged (quick_check: {' '.join(' '.join(found).split())[:200]})"
+        return f"is damaged (quick_check: {' '.join(' '.join(found).split())[:200]})", _MOVE_AWAY
     tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
     if "meta" not in tables:
         raise _NotAStore(tables)
     meta = dict(db.execute("SELECT key, value FROM meta").fetchall())
     for key in ("campaign_id", "identity", "schema_version"):
         if key not in meta:
-            return f"is damaged (its meta table has no {key!r})"
+            return f"is damaged (its meta table has no {key!r})", _MOVE_AWAY
     if meta["schema_version"] != str(SCHEMA_VERSION):
-        return f"has schema version {meta['schema_version']!r}; this mss-casadi reads version {SCHEMA_VERSION}"
+        return (
+            f"has schema version {meta['schema_version']!r}; this mss-casadi reads version {SCHEMA_VERSION}",
+            _MOVE_AWAY,
+        )
     try:
         if not isinstance(json.loads(meta["identity"]), dict):
             raise ValueError("not an object")
     except ValueError as exc:
-        return f"is damaged (the identity in its meta table is not valid JSON: {exc})"
+        return f"is damaged (the identity in its meta table is not valid JSON: {exc})", _MOVE_AWAY
+    edited = _edited_identity(meta, db, tables)
+    if edited is not None:
+        where = "its meta table" if edited == meta["campaign_id"] else "its table sweep_points"
+        return (
+            f"is damaged (the identity of campaign {edited} in {where} no longer hashes to that id: it was edited)",
+            f"undo the edit, or {_MOVE_AWAY}",
+        )
     for table, columns in (("runs", RUN_COLUMNS), ("rejected_draws", REJECTION_COLUMNS)):
         if table not in tables:
-            return f"is damaged (its table {table} is missing)"
+            return f"is damaged (its table {table} is missing)", _MOVE_AWAY
         names = tuple(r[1] for r in db.execute(f"PRAGMA table_info({table})"))
         if names != tuple(c for c, _ in columns):
-            return f"is damaged (its table {table} has the columns {list(names)}, not the store's)"
-        bad = _bad_cells(db, table, columns, campaign_id)
+            return f"is damaged (its table {table} has the columns {list(names)}, not the store's)", _MOVE_AWAY
+        bad, row, cond = _bad_cells(db, table, columns, campaign_id)
         if bad:
-            shown = ", ".join(f"{k} in column {c}" for c, k in bad)
-            return f"is damaged (cells of the wrong type in table {table}: {shown})"
+            shown = ", ".join(
+                f"{k} in column {c}" + (f" (must be {_CELL_RULES[c]})" if c in _CELL_RULES else "") for c, k in bad
+            )
+            return (
+                f"is damaged (cells of the wrong type in table {table}: {shown}; the first in the row {row})",
+                f'delete those rows and run again to compute them again (sqlite3 FILE "DELETE FROM {table} WHERE '
+                f'{cond}"), or {_MOVE_AWAY}',
+            )
     return None
 
 
@@ -347,7 +410,7 @@ def _open_existing(path: Path, meta: list[tuple[str, str]], campaign_id: str) ->
     try:
         problem = _damage(db, campaign_id)
     except sqlite3.DatabaseError as exc:
-        problem = f"is damaged ({exc})"
+        problem = f"is damaged ({exc})", _MOVE_AWAY
     except _NotAStore as exc:
         tables = exc.args[0]
         if tables and _record_tables_only(tables):
@@ -362,7 +425,8 @@ def _open_existing(path: Path, meta: list[tuple[str, str]], campaign_id: str) ->
     if problem is None:
         return db
     db.close()
-    raise _refusal(path, problem)
+    what, fix = problem
+    raise _refusal(path, what, fix.replace("FILE", repr(str(path))))
 
 
 def _initialize(db: sqlite3.Connection, meta: list[tuple[str, str]]) -> None:
@@ -1036,6 +1100,33 @@ class RecordTable:
             if rec is not None:
                 out[k] = tuple(rec)
         return out
+
+    def scan(self, columns: Sequence[str], block: int = 10_000) -> Iterator[tuple]:
+        """Every stored record's key and ``columns``, ``block`` records fetched at a time (a check of the whole table).
+
+        Parameters
+        ----------
+        columns : sequence of str
+            The columns to read after the key.
+        block : int, optional
+            Records fetched at a time; default 10,000.
+
+        Yields
+        ------
+        tuple
+            ``(key, *values of columns)`` per record, in key order.
+
+        Raises
+        ------
+        ValueError
+            For a name that is not a column of the table.
+        """
+        names = [c for c, _ in self.columns]
+        if not set(columns) <= set(names):
+            raise ValueError(f"record table {self.name} has the columns {names}, not {list(columns)}")
+        cur = self.db.execute(f"SELECT {', '.join([names[0], *columns])} FROM {self.name} ORDER BY {names[0]}")
+        while rows := cur.fetchmany(block):
+            yield from (tuple(r) for r in rows)
 
     def put(self, rows: Sequence[tuple]) -> None:
         """Store ``rows`` (one value per column, in order) in one transaction, replacing those of equal keys.

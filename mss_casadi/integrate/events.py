@@ -17,10 +17,17 @@ closed form:
 Because H is a step function that grows with q, the clearance is smallest
 either at a piece's ends, at a crossing of a step edge (q = w_j, where the value
 is r_z - h_j, the higher side), or at the interior minimum of r_z; those are
-the candidates. Crossing times come from the linear interpolant of r_x, r_y
-refined by one Newton step on the Hermite cubic; the edge test is the exact
-one (the other coordinate inside the edge). A contact shorter than one piece
-is found as long as the piece crosses the edge.
+the candidates. Crossing times come from the linear interpolant of r_x, r_y; the edge test is the exact
+one (the other coordinate inside the edge). A piece whose ends are both short of an edge may still go past
+it and back (a graze shorter than the piece): :func:`needs_interior` flags it when the hull of the cubic's Bezier
+points reaches past an edge (a cheap bound, for every piece), and on a flagged piece the largest +-r_x, +-r_y of
+its Hermite cubic (:func:`_peak`, from the roots of the cubic's derivative) is tested against each edge; on such
+a piece the clearance is also taken, on the step, where the path goes past the edge and where it comes back
+(:func:`_excursion`: the cubic's crossings of the edge, four Newton steps from the parabola of the peak) and at
+the interior minimum of r_z if it lies between them. So a contact shorter than one piece is found whether or
+not a piece end lies beyond the edge (1.1e-6 m past the edge for 2.6 ms inside a 5 ms piece, in
+``tests/integrate/test_events.py``). Pieces that neither cross nor graze an edge (nearly all of them) are
+not refined, and their values are what they were.
 
 Over a terrain map (``terrain.map`` set: the law flies the map's step envelope, the ground is the map,
 :attr:`~mss_casadi.model.mapsite.MapSite.ground`) the clearance is r_z - h(r_x, r_y), h the map's bilinear
@@ -142,6 +149,64 @@ def _interior_minimum(pa, va, pb, vb, L):
     return s, ca.if_else(has, hermite(pa, va, pb, vb, L, s), math.inf)
 
 
+def _power(pa, va, pb, vb, L):
+    """Ascending power coefficients in s of the Hermite cubic (:func:`hermite`)."""
+    a, b, d = L * va, L * vb, pb - pa
+    return pa, a, 3 * d - 2 * a - b, a + b - 2 * d
+
+
+def _poly(c, s):
+    return c[0] + s * (c[1] + s * (c[2] + s * c[3]))
+
+
+def _clip01(s):
+    return ca.fmin(ca.fmax(s, 0.0), 1.0)
+
+
+def _peak(pa, va, pb, vb, L):
+    """(s, value) of the Hermite cubic's largest value on [0, 1]: the largest of its ends and its critical points.
+
+    The critical points are the roots of the derivative's quadratic, taken in the cancellation-free form and clipped
+    to [0, 1]; the cubic's value at any s in [0, 1] is one the piece takes, so a spurious root (no real roots, a
+    vanishing leading coefficient) only adds a candidate no larger than the maximum."""
+    c = _power(pa, va, pb, vb, L)
+    qa, qb, qc = 3 * c[3], 2 * c[2], c[1]
+    root = ca.sqrt(ca.fmax(qb * qb - 4 * qa * qc, 0.0))
+    half = -0.5 * (qb + ca.if_else(qb >= 0, root, -root))
+    s1 = ca.if_else(qa != 0, half / ca.if_else(qa != 0, qa, 1.0), 0.0)
+    s2 = ca.if_else(half != 0, qc / ca.if_else(half != 0, half, 1.0), 0.0)
+    best_s, best = 0.0, pa
+    for s in (1.0, _clip01(s1), _clip01(s2)):
+        value = _poly(c, s)
+        best_s, best = ca.if_else(value > best, s, best_s), ca.fmax(value, best)
+    return best_s, best
+
+
+def _excursion(pa, va, pb, vb, L, s_p, x_p, w):
+    """(s_in, s_out): where the Hermite cubic, below w at both ends and x_p >= w at its peak s_p (:func:`_peak`),
+    crosses w before and after s_p. From the parabola of the peak's curvature, refined by four Newton steps on each
+    side's monotone stretch (the piece is below w at its ends, so each side crosses w once)."""
+    c = _power(pa, va, pb, vb, L)
+    curv = 2 * c[2] + 6 * c[3] * s_p  # second derivative at the peak (<= 0)
+    half = ca.sqrt(2 * ca.fmax(x_p - w, 0.0) / ca.fmax(-curv, 1e-300))
+    out = []
+    for side, lo, hi in ((-1.0, 0.0, s_p), (1.0, s_p, 1.0)):
+        s = ca.fmin(ca.fmax(s_p + side * half, lo), hi)
+        for _ in range(4):
+            rate = c[1] + s * (2 * c[2] + 3 * s * c[3])
+            ok = side * rate < 0  # the cubic falls away from the peak on this side
+            s = ca.fmin(ca.fmax(ca.if_else(ok, s - (_poly(c, s) - w) / ca.if_else(ok, rate, 1.0), s), lo), hi)
+        out.append(s)
+    return out[0], out[1]
+
+
+def _axis_peaks(ra, va, rb, vb, L):
+    """(axis, sign, (s, value)) of the largest of +r_x, -r_x, +r_y, -r_y on the piece (:func:`_peak`)."""
+    return [
+        (i, sign, _peak(sign * ra[i], sign * va[i], sign * rb[i], sign * vb[i], L)) for i in (0, 1) for sign in (1, -1)
+    ]
+
+
 def point_minima(r, terrain: Terrain):
     """(r_z, clearance, clearance over a step or inf) of one position: the values of a piece's end.
 
@@ -169,8 +234,10 @@ def _chord_minima(ra, rb, terrain: Terrain):
     return tuple(functools.reduce(ca.fmin, column) for column in zip(*vals))
 
 
-def needs_interior(ra, va, rb, vb, terrain: Terrain):
-    """True when the piece's minima may lie inside it: v_z turns from - to +, or the piece crosses a step edge.
+def needs_interior(ra, va, rb, vb, L, terrain: Terrain):
+    """True when the piece's minima may lie inside it: v_z turns from - to +, the piece crosses a step edge, or
+    its Hermite path may go past an edge and back with both ends short of it (a bound of its largest |r_x|, |r_y|:
+    its Bezier points; :func:`segment_minima` takes the exact extremum, :func:`_peak`).
 
     Parameters
     ----------
@@ -178,6 +245,8 @@ def needs_interior(ra, va, rb, vb, terrain: Terrain):
         Position [m] and velocity [m/s] at the piece's start.
     rb, vb : casadi.SX or casadi.MX
         Position [m] and velocity [m/s] at the piece's end.
+    L : casadi.SX or casadi.MX or float
+        Length of the piece in time [s].
     terrain : Terrain
         The terrain model (its step widths).
 
@@ -191,8 +260,13 @@ def needs_interior(ra, va, rb, vb, terrain: Terrain):
     out = ca.logic_and(va[2] < 0, vb[2] > 0)
     if terrain.map is not None:  # a map's clearance is taken at the piece's points (_chord_minima), edges or not
         return out
+    # the Hermite piece lies in the hull of its Bezier points r_a, r_a + L v_a / 3, r_b - L v_b / 3, r_b: a bound of
+    # its largest |r_x|, |r_y| in a few operations (segment_minima takes the exact one, _peak, where this flags)
+    inner = [ca.fmax(ca.fabs(ra[i] + L * va[i] / 3), ca.fabs(rb[i] - L * vb[i] / 3)) for i in (0, 1)]
+    q_hi = ca.fmax(*inner)
     for w in terrain.widths:
         out = ca.logic_or(out, ca.ne(qa >= w, qb >= w))
+        out = ca.logic_or(out, ca.logic_and(ca.logic_and(qa < w, qb < w), q_hi >= w))
     return out
 
 
@@ -232,6 +306,15 @@ def segment_minima(ra, va, rb, vb, L, terrain: Terrain):
         s = (w - qa) / ca.if_else(cross, qb - qa, 1.0)
         edge = ca.if_else(cross, ra[2] + s * (rb[2] - ra[2]) - h, inf)
         cmin, smin = ca.fmin(cmin, edge), ca.fmin(smin, edge)
+    for i, sign, (s_p, x_p) in _axis_peaks(ra, va, rb, vb, L):  # past an edge and back inside the piece
+        pa, pva, pb, pvb = sign * ra[i], sign * va[i], sign * rb[i], sign * vb[i]
+        for w, h in zip(terrain.widths, terrain.heights):
+            past = ca.logic_and(x_p >= w, ca.logic_and(pa < w, pb < w))
+            s_in, s_out = _excursion(pa, pva, pb, pvb, L, s_p, x_p, w)
+            low = ca.fmin(hermite(ra[2], va[2], rb[2], vb[2], L, s_in), hermite(ra[2], va[2], rb[2], vb[2], L, s_out))
+            low = ca.fmin(low, ca.if_else(ca.logic_and(s_m >= s_in, s_m <= s_out), z_m, inf))
+            edge = ca.if_else(past, low - h, inf)
+            cmin, smin = ca.fmin(cmin, edge), ca.fmin(smin, edge)
     return zmin, cmin, smin
 
 
@@ -257,7 +340,7 @@ def segment_minima_function(terrain: Terrain) -> ca.Function:
 
 @functools.lru_cache(maxsize=32)
 def end_minima_function(terrain: Terrain) -> ca.Function:
-    """``ends(xa, xb) -> ([zmin, cmin, smin] of xb, interior)``: the cheap form of :func:`segment_minima_function`.
+    """``ends(xa, xb, L) -> ([zmin, cmin, smin] of xb, interior)``: the cheap form of :func:`segment_minima_function`.
 
     Over a terrain map the values are those of the piece's map points past xa (its end and the points inside),
     so that only the interior minimum of r_z is left to the full function.
@@ -276,10 +359,11 @@ def end_minima_function(terrain: Terrain) -> ca.Function:
     """
     xa = ca.SX.sym("xa", STATE.size)
     xb = ca.SX.sym("xb", STATE.size)
+    L = ca.SX.sym("L")
     rb = xb[STATE.r]
     vals = point_minima(rb, terrain) if terrain.map is None else _chord_minima(xa[STATE.r], rb, terrain)
-    flag = needs_interior(xa[STATE.r], xa[STATE.v], xb[STATE.r], xb[STATE.v], terrain)
-    return ca.Function("end_minima", [xa, xb], [ca.vertcat(*vals), flag], ["xa", "xb"], ["minima", "interior"])
+    flag = needs_interior(xa[STATE.r], xa[STATE.v], xb[STATE.r], xb[STATE.v], L, terrain)
+    return ca.Function("end_minima", [xa, xb, L], [ca.vertcat(*vals), flag], ["xa", "xb", "L"], ["minima", "interior"])
 
 
 #: Pieces per mapped call of :func:`path_minima` (the last call is padded).
@@ -327,8 +411,8 @@ def path_minima(terrain: Terrain, t: np.ndarray, X: np.ndarray) -> np.ndarray:
     if n < 1:
         return np.zeros((0, 3))
     xa, xb, L = X[:-1].T, X[1:].T, np.diff(t)[None, :]
-    ends, inner = _mapped(end_minima_function(terrain), xa, xb)
-    first = _mapped(end_minima_function(terrain), xa[:, :1], xa[:, :1])[0]
+    ends, inner = _mapped(end_minima_function(terrain), xa, xb, L)
+    first = _mapped(end_minima_function(terrain), xa[:, :1], xa[:, :1], L[:, :1])[0]
     out = np.minimum(np.concatenate([first, ends[:, :-1]], axis=1), ends).T
     k = np.nonzero(inner.ravel())[0]
     if k.size:

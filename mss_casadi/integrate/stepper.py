@@ -297,7 +297,7 @@ def _period_chain(law: str, cfg: Config | RuntimeModel, n_steps: int, step, sym)
         out = step(t0 + j * h, x, k1, s, p, h)
         x1, k1, s = out[:3]
         if checked:
-            m, inner = seg(x, x1)
+            m, inner = seg(x, x1, h)
             redo = ca.logic_or(redo, ca.logic_or(out[3], inner))
         else:
             m = seg(x, x1, h)

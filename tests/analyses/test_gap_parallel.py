@@ -3,6 +3,7 @@ interruption, the cache's layout checks, and the cheaper exact-terrain search ag
 
 from __future__ import annotations
 
+import json
 import sqlite3
 
 import pytest
@@ -133,11 +134,50 @@ def test_cache_reads_a_file_written_before_the_version(tmp_path):
         "CREATE TABLE gap_references (key TEXT PRIMARY KEY, r0 TEXT NOT NULL, v0 TEXT NOT NULL, "
         "m0 REAL NOT NULL, payload TEXT NOT NULL)"
     )
-    db.execute("INSERT INTO gap_references VALUES ('k', '[0,0,0]', '[0,0,0]', 1905.0, '{}')")
+    db.execute("INSERT INTO gap_references VALUES ('k', '[0,0,0]', '[0,0,0]', 1905.0, ?)", (json.dumps(_REFS),))
     db.commit()
     db.close()
     cache = ReferenceCache(path)
-    assert cache.count() == 1 and cache.get_many(["k"]) == {"k": {}}
+    assert cache.count() == 1 and cache.get_many(["k"]) == {"k": _REFS}
+    cache.close()
+
+
+_REFS = {kind: {"status": "infeasible", "reason": "", "fuel_used_kg": None} for kind in ("fixed", "free")}
+
+
+@pytest.mark.parametrize(
+    "payload, why",
+    [
+        ("{not json", r"is not JSON \(Expecting property name"),
+        ("", r"is not JSON \(Expecting value"),
+        ("[]", r"is '\[\]', not an object of the references \['fixed', 'free'\]"),
+        ("{}", r"has no 'fixed' reference with a status \(found null\)"),
+        ('{"fixed": 5}', r"has no 'fixed' reference with a status \(found 5\)"),
+        (json.dumps({**_REFS, "free": {"status": "optimal", "fuel_used_kg": 300.0}}), r"without a number 'tf_s'"),
+    ],
+    ids=["not-json", "empty", "list", "empty-object", "fixed-5", "optimal-without-tf"],
+)
+def test_a_damaged_reference_payload_is_refused_in_one_line(tmp_path, payload, why):
+    """Issue 26, item 8: each of these payloads ended in a traceback (get_many, gap tables); now the cache is
+    refused when opened, naming the file, the row and the SQL that deletes it (its state is then solved again)."""
+    path = tmp_path / "cache.sqlite"
+    cache = ReferenceCache(path)
+    cache.put_many([("good", [0.0, 0.0, 1.0], [0.0, 0.0, 0.0], 1905.0, _REFS)])
+    cache.table.put([("bad-key", "[0,0,0]", "[0,0,0]", 1905.0, payload)])
+    cache.close()
+    for open_it in (lambda: ReferenceCache(path), lambda: run_references(FAST, _states(), path, workers=0)):
+        with pytest.raises(ConfigError, match=why) as err:
+            open_it()
+        text = str(err.value)
+        assert "\n" not in text and str(path) in text and "in the row of key 'bad-key'" in text
+        assert "DELETE FROM gap_references WHERE key IN ('bad-key')" in text and "--store" in text
+    statement = text.split('"')[1]
+    db = sqlite3.connect(path)
+    with db:
+        db.execute(statement)
+    db.close()
+    cache = ReferenceCache(path)  # the fix named works: the good row is kept
+    assert cache.count() == 1 and cache.get_many(["good"]) == {"good": _REFS}
     cache.close()
 
 

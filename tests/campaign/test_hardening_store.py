@@ -1,4 +1,4 @@
-"""Hardening of stores, executors and the sampler (issue 11, items 5-10; issue 16, item 5).
+"""Hardening of stores, executors and the sampler (issue 11, items 5-10; issue 16, item 5; issue 26, items 8-9).
 
 Damaged or foreign stores are refused in one line when opened; two processes share one store without
 running a run twice; a mismatch names the configuration keys; pool workers die with their parent; the
@@ -114,6 +114,26 @@ DAMAGE = {
         lambda p: _sql(p, "UPDATE runs SET controller_stats = X'00ff' WHERE idx = 4"),
         r"cells of the wrong type in table runs: 4 in column controller_stats",
     ),
+    # issue 26, items 8 and 9: values SQLite's types allow but a store never holds
+    "bogus-status": (
+        lambda p: _sql(p, "UPDATE runs SET status = 'bogus' WHERE idx = 2 AND law = 'otalg'"),
+        r"1 in column status \(must be an outcome: landed, terrain, .*\); the first in the row law 'otalg', "
+        r"case_name 'zero', idx 2\); delete those rows and run again",
+    ),
+    "non-json-controller-record": (
+        lambda p: _sql(p, "UPDATE runs SET controller_stats = '{\"replans\": 3' WHERE idx = 5 AND law = 'ogl'"),
+        r"1 in column controller_stats \(must be a JSON object or NULL\); the first in the row law 'ogl', "
+        r"case_name 'zero', idx 5\)",
+    ),
+    "controller-record-not-an-object": (
+        lambda p: _sql(p, "UPDATE runs SET controller_stats = '[1, 2]' WHERE idx < 3 AND law = 'ogl'"),
+        r"3 in column controller_stats \(must be a JSON object or NULL\); the first in the row law 'ogl'",
+    ),
+    "edited-identity": (
+        lambda p: _sql(p, "UPDATE meta SET value = json_set(value, '$.seed', 2) WHERE key = 'identity'"),
+        rf"identity of campaign {CC.campaign_id} in its meta table no longer hashes to that id: it was edited\); "
+        r"undo the edit, or move it away",
+    ),
     "zero-bytes": (lambda p: p.write_bytes(b""), r"is empty \(0 bytes\).*delete it"),
     "not-sqlite": (lambda p: p.write_text("not sqlite at all, " * 100), r"is not a SQLite database"),
 }
@@ -128,6 +148,30 @@ def test_a_damaged_store_is_refused_when_opened_in_one_line(full_store, mode):
         RunStore(full_store, CC)
     text = str(err.value)
     assert "\n" not in text and str(full_store) in text and "--store" in text
+
+
+def test_the_damaged_rows_deleted_as_the_message_says_are_computed_again(full_store):
+    """The fix of a bad cell (issue 26, items 8-9) is an SQL statement that deletes just the damaged rows."""
+    DAMAGE["bogus-status"][0](full_store)
+    DAMAGE["non-json-controller-record"][0](full_store)
+    with pytest.raises(ConfigError) as err:
+        RunStore(full_store, CC)
+    text = str(err.value)
+    assert "1 in column status" in text and "1 in column controller_stats" in text
+    statement = text.split('"')[1]  # sqlite3 'FILE' "DELETE FROM runs WHERE ..."
+    assert statement.startswith("DELETE FROM runs WHERE ")
+    _sql(full_store, statement)
+    with RunStore(full_store, CC) as st:
+        assert st.count() == 600 - 2
+        assert ("otalg", "zero", 2) not in st.done_keys() and ("ogl", "zero", 5) not in st.done_keys()
+
+
+def test_an_edited_sweep_point_identity_is_refused(tmp_path):
+    path = tmp_path / "sweep.sqlite"
+    RunStore(path, CC, multi=True).close()
+    _sql(path, "UPDATE sweep_points SET identity = json_set(identity, '$.seed', 2)")
+    with pytest.raises(ConfigError, match=rf"identity of campaign {CC.campaign_id} in its table sweep_points no "):
+        RunStore(path, CC, multi=True)
 
 
 def test_an_unrelated_sqlite_database_is_refused_and_left_untouched(tmp_path):

@@ -15,6 +15,10 @@ import sys
 
 import pytest
 
+from mss_casadi.analyses.gap import ReferenceCache
+from mss_casadi.campaign.rows import ROW_KEYS, RunRow
+from mss_casadi.campaign.spec import CampaignConfig
+from mss_casadi.campaign.store import RunStore
 from mss_casadi.cli import main
 
 #: Small campaign options: a case that wrongly starts a campaign finishes quickly (and then fails its test).
@@ -75,6 +79,24 @@ CASES = [
     ),
     ("montecarlo-store-empty-file", ["montecarlo", *SMALL, "--store", "empty.sqlite"], "empty.sqlite", "--store"),
     ("montecarlo-store-folder", ["montecarlo", *SMALL, "--store", "folder"], "'folder'", "--store"),
+    (
+        "montecarlo-store-bogus-status",
+        ["montecarlo", *SMALL, "--store", "bogus_status.sqlite"],
+        "1 in column status (must be an outcome: landed",
+        "DELETE FROM runs WHERE",
+    ),
+    (
+        "montecarlo-store-controller-not-json",
+        ["montecarlo", *SMALL, "--store", "controller_not_json.sqlite"],
+        "1 in column controller_stats (must be a JSON object or NULL); the first in the row law 'ogl'",
+        "DELETE FROM runs WHERE",
+    ),
+    (
+        "montecarlo-store-edited-identity",
+        ["montecarlo", *SMALL, "--store", "edited_identity.sqlite"],
+        "no longer hashes to that id: it was edited",
+        "undo the edit",
+    ),
     # --- lcvx
     ("lcvx-tf-zero", ["lcvx", "--tf", "0"], "'0'", "--tf free"),
     ("lcvx-tf-text", ["lcvx", "--tf", "soon"], "'soon'", "--tf free"),
@@ -100,6 +122,12 @@ CASES = [
         ["gap", "--n", "1", "--workers", "0", "--no-figures", "--store", "random.bin"],
         "random.bin",
         "--store",
+    ),
+    (
+        "gap-store-reference-not-json",
+        ["gap", *GAP_SMALL, "--store", "refs_damaged.sqlite"],
+        "in the row of key 'k1', is not JSON",
+        "DELETE FROM gap_references WHERE key IN ('k1')",
     ),
     # --- checks
     ("checks-samples", ["checks", "--samples", "5"], "--samples 5", "e.g. --samples 2000"),
@@ -169,8 +197,31 @@ def scratch(tmp_path, monkeypatch):
         db.execute("CREATE TABLE invoices (id INTEGER, amount REAL)")
         db.execute("INSERT INTO invoices VALUES (1, 9.5)")
     db.close()
+    _damaged_stores(tmp_path)
     monkeypatch.chdir(tmp_path)
     return tmp_path
+
+
+def _damaged_stores(folder) -> None:
+    """Stores of the default campaign (the commands' with SMALL) and a reference cache, each with one damage."""
+    for name, damage in (
+        ("bogus_status.sqlite", "UPDATE runs SET status = 'bogus'"),
+        ("controller_not_json.sqlite", "UPDATE runs SET controller_stats = '{oops'"),
+        ("edited_identity.sqlite", "UPDATE meta SET value = json_set(value, '$.seed', 7) WHERE key = 'identity'"),
+    ):
+        ccfg = CampaignConfig()
+        row = {k: (float("nan") if k.endswith(("_m", "_kg", "_s", "_n", "_deg")) else None) for k in ROW_KEYS}
+        row |= {"campaign_id": ccfg.campaign_id, "law": "ogl", "case": "zero", "idx": 0, "seed": 1, "status": "landed"}
+        row |= {"reason": "", "r0": [0.0, 0.0, 2400.0], "v0": [0.0, 0.0, -80.0], "terrain_violated": False}
+        row |= {"final_position_m": [0.0, 0.0, 0.05], "final_velocity_mps": [0.0, 0.0, -1.0]}
+        with RunStore(folder / name, ccfg) as st:
+            st.add_rows([RunRow.from_dict(row)])
+        with sqlite3.connect(folder / name) as db:
+            db.execute(damage)
+        db.close()
+    cache = ReferenceCache(folder / "refs_damaged.sqlite")
+    cache.table.put([("k1", "[0,0,0]", "[0,0,0]", 1905.0, "{not json")])
+    cache.close()
 
 
 def _check(code: int, err: str, value: str, fix: str) -> None:

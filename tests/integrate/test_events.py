@@ -1,5 +1,6 @@
 """Events between output samples (issue 16, item 1): first touchdown, terrain contact, path minima."""
 
+import functools
 import math
 
 import casadi as ca
@@ -7,7 +8,8 @@ import numpy as np
 import pytest
 
 from mss_casadi.integrate import fastsim
-from mss_casadi.integrate.events import locate_touchdown, segment_minima_function
+from mss_casadi.integrate.events import hermite, locate_touchdown, segment_minima_function
+from mss_casadi.integrate.fastsim import simulate_fast
 from mss_casadi.integrate.simulate import simulate
 from mss_casadi.integrate.stepper import switching_functions
 from mss_casadi.model.barriers import terrain_model
@@ -168,3 +170,45 @@ def test_switching_functions_are_read_off_the_graph():
         assert np.min(np.abs(s)) < 1e-9, name
     q = ca.DM(base)
     assert np.min(np.abs(np.asarray(sig(t, q, np.zeros(4))))) > 1e-6  # a generic point is on none
+
+
+# ------------------------------------------- a contact inside one piece (issue 26, item 16)
+def _graze(a_x: float = 1.3606, t_peak: float = 0.0025, past: float = 1.1e-6) -> Config:
+    """mss-otalg beside the 1000 m plateau's face, 0.13 m below its top, drifting out at 3.4 mm/s: its command
+    (a_x = -1.36 m/s^2) turns it back at t = 2.5 ms, 1.1e-6 m past the edge x = 1000 m; x > 1000 m from 1.2 to 3.8 ms,
+    inside the first 5 ms piece, whose ends (t = 0, 5 ms) are 3.2e-6 m short of the edge."""
+    v_x = a_x * t_peak
+    x0 = 1000.0 + past - v_x**2 / (2 * a_x)
+    return Config().with_(scenario={"r0": (x0, 0.0, 999.87 + 10.0 * t_peak), "v0": (v_x, 0.0, -10.0)})
+
+
+@functools.lru_cache(maxsize=1)
+def _dense_clearance(t_end: float = 0.005) -> tuple[float, float]:
+    """(smallest clearance, time above the plateau) before t_end on the Hermite path through CVODES's 0.5 ms samples."""
+    res = simulate("mss-otalg", _graze().with_(simulation={"output_dt": 0.0005}))
+    tr, cfg = res.trajectory, res.config
+    clearance = terrain_model(cfg.terrain, cfg.barrier).clearance_np
+    lows, above = [], 0.0
+    for k in np.nonzero(tr.t[1:] <= t_end + 1e-12)[0]:
+        L = tr.t[k + 1] - tr.t[k]
+        s = np.linspace(0.0, 1.0, 4001)
+        r = np.column_stack([hermite(tr.r[k, i], tr.v[k, i], tr.r[k + 1, i], tr.v[k + 1, i], L, s) for i in range(3)])
+        lows.append(clearance(r).min())
+        above += L * np.mean(np.max(np.abs(r[:, :2]), axis=1) >= cfg.terrain.widths[1])
+    return float(min(lows)), above
+
+
+@pytest.mark.parametrize("integrator", [simulate, simulate_fast], ids=["cvodes", "campaign"])
+def test_contact_inside_one_piece_that_crosses_no_piece_end(integrator):
+    """x goes 1.1e-6 m past the plateau's edge and back between two 5 ms grid points, 0.13 m below the top.
+
+    The reference is the Hermite path through CVODES's 0.5 ms samples (1.1e-6 m past the edge for 2.6 ms,
+    smallest clearance -0.1431 m where the path leaves the plateau). Before the per-axis extremum of the
+    Hermite piece (``needs_interior``) both integrators saw no piece end on the plateau: ``landed``.
+    """
+    want, above = _dense_clearance()
+    assert 2.4e-3 < above < 2.8e-3 and want == pytest.approx(-0.1431, abs=1e-3)
+    s = integrator("mss-otalg", _graze()).summary
+    assert s.status == "terrain" and s.terrain_violated
+    assert s.min_terrain_clearance_m == pytest.approx(want, abs=1e-5)
+    assert s.min_step_clearance_m == s.min_terrain_clearance_m

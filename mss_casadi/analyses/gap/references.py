@@ -29,7 +29,7 @@ from mss_casadi.lcvx.result import LCVXResult
 from mss_casadi.lcvx.tfsearch import SWITCH_SEARCHES
 from mss_casadi.model.barriers import terrain_model
 from mss_casadi.model.config import Config
-from mss_casadi.status import FAILED
+from mss_casadi.status import FAILED, OPTIMAL
 from mss_casadi.validate import integer
 
 __all__ = [
@@ -281,6 +281,31 @@ def state_references(
     return out
 
 
+#: Keys of damaged payloads a refusal names at most (:meth:`ReferenceCache._check_payloads`).
+_SHOWN_KEYS = 5
+
+
+def _payload_problem(text) -> str | None:
+    """What keeps a stored payload from being a state's ``{kind: payload}`` references (None: nothing): not JSON,
+    not an object, a kind of :data:`REFERENCE_KINDS` missing or without a status, an optimal one without its fuel
+    and final time."""
+    try:
+        refs = json.loads(text)
+    except (TypeError, ValueError) as exc:
+        return f"is not JSON ({exc})"
+    if not isinstance(refs, dict):
+        return f"is {str(text)[:40]!r}, not an object of the references {list(REFERENCE_KINDS)}"
+    for kind in REFERENCE_KINDS:
+        ref = refs.get(kind)
+        if not isinstance(ref, dict) or not isinstance(ref.get("status"), str):
+            return f"has no {kind!r} reference with a status (found {json.dumps(ref)[:40]})"
+        if ref["status"] == OPTIMAL:
+            for k in ("fuel_used_kg", "tf_s"):
+                if isinstance(ref.get(k), bool) or not isinstance(ref.get(k), (int, float)):
+                    return f"has an optimal {kind!r} reference without a number {k!r}"
+    return None
+
+
 def _state_key(gcfg_settings: str, r0, v0, m0) -> str:
     text = json.dumps(
         {"settings": gcfg_settings, "r0": [float(x) for x in r0], "v0": [float(x) for x in v0], "m0": float(m0)},
@@ -297,7 +322,10 @@ class ReferenceCache:
     :class:`~mss_casadi.campaign.store.RunStore` does its own tables: a SQLite file that passes SQLite's
     ``quick_check``, a ``gap_references`` table with this version's columns, and the layout version
     :data:`REFERENCE_SCHEMA_VERSION` in the table ``gap_references_meta`` (a file written before the
-    version was recorded, with the same columns, is that version and gets the record).
+    version was recorded, with the same columns, is that version and gets the record); then every stored
+    payload must be a state's references (JSON, an object with a ``fixed`` and a ``free`` reference, each
+    with a status, an optimal one with its fuel and t_f), else the refusal names the rows and the SQL that
+    deletes them (their states are solved again).
 
     Parameters
     ----------
@@ -307,8 +335,8 @@ class ReferenceCache:
     Raises
     ------
     ConfigError
-        If the folder cannot be created, the file is not a usable SQLite database, or its reference
-        tables have another layout (other columns or another schema version).
+        If the folder cannot be created, the file is not a usable SQLite database, its reference
+        tables have another layout (other columns or another schema version), or a payload is damaged.
     """
 
     def __init__(self, path: str | Path | None):
@@ -316,6 +344,28 @@ class ReferenceCache:
             path, "gap_references", _COLUMNS, schema_version=REFERENCE_SCHEMA_VERSION, noun="references"
         )
         self.path = self.table.path
+        try:
+            self._check_payloads()
+        except BaseException:
+            self.table.close()
+            raise
+
+    def _check_payloads(self) -> None:
+        """A one-line ConfigError naming the file, the rows and the fix if a stored payload is not a state's
+        references (:func:`_payload_problem`)."""
+        bad = [(key, why) for key, text in self.table.scan(("payload",)) if (why := _payload_problem(text))]
+        if not bad:
+            return
+        name = str(self.path) if self.path else ":memory:"
+        shown = bad[:_SHOWN_KEYS]
+        keys = ", ".join(repr(str(k)) for k, _ in shown)
+        more = f" ({len(bad) - len(shown)} more after these: run it again for them)" if len(bad) > len(shown) else ""
+        raise ConfigError(
+            f"reference cache {name!r} is damaged: {len(bad)} payload(s) of table gap_references are not a state's "
+            f"references, the first, in the row of key {str(bad[0][0])!r}, {bad[0][1]}; delete those rows to solve "
+            f'their states again (sqlite3 {name!r} "DELETE FROM gap_references WHERE key IN ({keys})"){more}, or '
+            f"give another --store"
+        )
 
     def get_many(self, keys: Sequence[str]) -> dict[str, dict]:
         """The cached references of ``keys`` (those found): ``{key: {kind: payload}}``."""
