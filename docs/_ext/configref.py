@@ -200,11 +200,31 @@ _ROLE = re.compile(r":(?:py:)?(\w+):`([^`]+)`")
 
 
 def markdown(text: str, module: str) -> str:
-    """A reST docstring as one line of MyST Markdown for a table cell."""
+    """A reST docstring as one line of MyST Markdown for a table cell (a numeric constant shows its numbers)."""
     text = " ".join(text.split())
-    text = _ROLE.sub(lambda m: f"{{py:{m.group(1)}}}`{_qualify(m.group(2), module)}`", text)
+    text = _ROLE.sub(lambda m: _constant(m.group(1), m.group(2), module) or _link(m, module), text)
     text = text.replace("``", "`")
     return text.replace("|", "\\|")
+
+
+def _link(m: re.Match, module: str) -> str:
+    return f"{{py:{m.group(1)}}}`{_qualify(m.group(2), module)}`"
+
+
+def _constant(role: str, target: str, module: str) -> str | None:
+    """The numbers of a ``:data:`` constant that is a number or a tuple of numbers (e.g. ``10, 10000``), else None.
+
+    A range written ``in [:data:`ISP_RANGE_S`]`` then reads ``in [10, 10000]`` on the page, not the constant's name.
+    """
+    if role != "data":
+        return None
+    path = _qualify(target, module).lstrip("~")
+    owner, _, name = path.rpartition(".")
+    value = getattr(sys.modules.get(owner), name, None)
+    numbers = value if isinstance(value, tuple) else (value,)
+    if not numbers or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in numbers):
+        return None
+    return ", ".join(f"{x:g}" for x in numbers)
 
 
 def _qualify(target: str, module: str) -> str:

@@ -20,7 +20,7 @@ from mss_casadi.integrate.events import MAP_GROUND
 from mss_casadi.integrate.fastsim import DEFAULT_STEPS_PER_PERIOD
 from mss_casadi.integrate.held import check_flight
 from mss_casadi.laws.builtin import LAWS
-from mss_casadi.laws.registry import law_names
+from mss_casadi.laws.registry import USER_LAW_FORMS, law_names
 from mss_casadi.laws.userlaws import check_laws, ensure_laws, identity_sources
 from mss_casadi.model.barriers import check_config
 from mss_casadi.model.config import Config, config_to_toml
@@ -37,6 +37,10 @@ DEFAULT_DISPERSION = "sd"
 CASES = ("zero", "perturbed")
 #: Integrators: the compiled RK4 campaign integrator or the CVODES reference.
 INTEGRATORS = ("fast", "cvodes")
+
+
+#: The campaigns' unknown-law message (a template of :func:`check_names`).
+_UNKNOWN_LAW = "unknown law {x!r}; choose from {allowed} (comma-separated), " + USER_LAW_FORMS
 
 
 def check_names(
@@ -112,7 +116,7 @@ class CampaignConfig:
         object.__setattr__(self, "seed", integer("seed", self.seed, 0, "must be a non-negative integer"))
         laws = (self.laws,) if isinstance(self.laws, str) else tuple(self.laws)
         object.__setattr__(self, "law_sources", ensure_laws(laws, self.law_sources))
-        object.__setattr__(self, "laws", check_names("laws", self.laws, law_names()))
+        object.__setattr__(self, "laws", check_names("laws", self.laws, law_names(), unknown=_UNKNOWN_LAW))
         object.__setattr__(self, "cases", check_names("cases", self.cases, CASES))
         if self.dispersion not in DISPERSIONS:
             raise ConfigError(f"dispersion = {self.dispersion!r} is unknown; choose one of {list(DISPERSIONS)}")
@@ -159,6 +163,21 @@ class CampaignConfig:
     def with_(self, **changes) -> CampaignConfig:
         return replace(self, **changes)
 
-    def default_store(self) -> Path:
-        """The campaign's store unless one is named: ``results/montecarlo-<campaign id>.sqlite``."""
-        return Path(DEFAULT_OUT) / f"montecarlo-{self.campaign_id}.sqlite"
+    def default_store(self, folder: str | Path = DEFAULT_OUT) -> Path:
+        """The campaign's store in ``folder`` unless one is named: ``<folder>/montecarlo-<campaign id>.sqlite``.
+
+        One name per campaign, whichever command flies it: ``montecarlo``, ``gap`` and ``reproduce`` (its
+        Monte Carlo and gap steps) find the runs of the same campaign in the same folder.
+
+        Parameters
+        ----------
+        folder : str or pathlib.Path, optional
+            The folder of the stores (default :data:`~mss_casadi.outputs.DEFAULT_OUT`, ``results``: the
+            commands' own, shared by their output folders ``results/<command>/``).
+
+        Returns
+        -------
+        pathlib.Path
+            ``<folder>/montecarlo-<campaign id>.sqlite``.
+        """
+        return Path(folder) / f"montecarlo-{self.campaign_id}.sqlite"

@@ -30,7 +30,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy import stats as sps
 
 from mss_casadi.campaign.rows import RunRow
 from mss_casadi.errors import ConfigError
@@ -346,6 +345,8 @@ def paired_test_from(fa: dict[int, float], fb: dict[int, float], pairs: str = "s
     idx = sorted(set(fa) & set(fb))
     if len(idx) < 2:
         return None
+    from scipy import stats as sps  # here: scipy.stats takes 0.3 s to import (mss-casadi --help imports this module)
+
     xa = np.array([fa[i] for i in idx])
     xb = np.array([fb[i] for i in idx])
     res = sps.ttest_rel(xa, xb, alternative="greater")

@@ -15,7 +15,7 @@ import argparse
 import importlib
 import sys
 
-from mss_casadi.cli.common import check_options
+from mss_casadi.cli.common import check_options, plain_text
 from mss_casadi.errors import ConfigError
 
 __all__ = ["main", "COMMANDS"]
@@ -29,8 +29,19 @@ class Parser(argparse.ArgumentParser):
 
     argparse's default prints the usage block before the message; the one-line form matches the
     :class:`~mss_casadi.errors.ConfigError` messages (exit status 2 in both cases). Sub-parsers
-    inherit the class.
+    inherit the class. Descriptions (the commands' module docstrings, reST) and help texts are shown as
+    plain text (:func:`~mss_casadi.cli.common.plain_text`).
     """
+
+    def __init__(self, *args, **kwargs):
+        for key in ("description", "epilog"):
+            kwargs[key] = plain_text(kwargs.get(key))
+        super().__init__(*args, **kwargs)
+
+    def add_argument(self, *args, **kwargs):  # noqa: D102 - argparse's
+        if isinstance(kwargs.get("help"), str):
+            kwargs["help"] = plain_text(kwargs["help"])
+        return super().add_argument(*args, **kwargs)
 
     def error(self, message: str):  # noqa: D102 - argparse's hook
         self.exit(2, f"{self.prog}: error: {message}; see '{self.prog} --help'\n")

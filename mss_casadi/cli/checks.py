@@ -61,7 +61,7 @@ def run(args) -> int:
         progress=not args.json,
     )
     if args.out:
-        study.write(res, out_dir(args.out))
+        study.write(res, out_dir(args.out, args.command))
     if args.json:
         print_json([r.to_dict() for r in res.results] + (finding_rows(res.evaluation) if res.evaluation else []))
     else:

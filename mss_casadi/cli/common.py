@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -21,19 +22,87 @@ __all__ = [
     "config_from_args",
     "print_json",
     "out_dir",
+    "default_out",
+    "add_out_option",
+    "plain_text",
     "count",
     "real",
     "add_workers_option",
     "check_options",
-    "OUT_HELP",
     "add_vehicle_args",
     "add_flight_args",
     "add_tf_option",
     "add_map_args",
 ]
 
-#: Help text of every command's ``--out``.
-OUT_HELP = f"output folder (default {DEFAULT_OUT}/; figures/ holds the committed full run: --out figures)"
+_LITERAL = re.compile(r"``(.+?)``", re.S)
+_ROLE = re.compile(r":(?:py:)?[a-z]+:`~?([^`<]*?)\s*(?:<[^`>]*>)?`")
+_TILDE_ROLE = re.compile(r":(?:py:)?[a-z]+:`~([^`<]+)`")
+
+
+def plain_text(text: str | None) -> str | None:
+    """``text`` (a module's reST docstring) as plain text for ``--help``: no literal quotes, no roles.
+
+    A double-backquoted literal loses its backquotes; a role (``:func:``, ``:mod:``, ...) becomes its target (the
+    last name only after ``~``) or its title when it has one; a paragraph ending in ``::`` (a literal block
+    follows) ends in ``:``. The command line's parser (:class:`mss_casadi.cli.Parser`) passes every description
+    and help text through it.
+
+    Parameters
+    ----------
+    text : str or None
+        reST text; None stays None.
+
+    Returns
+    -------
+    str or None
+        The text without the markup.
+    """
+    if text is None:
+        return None
+    text = _TILDE_ROLE.sub(lambda m: m.group(1).rsplit(".", 1)[-1], text)
+    text = _ROLE.sub(lambda m: m.group(1), text)
+    text = _LITERAL.sub(lambda m: m.group(1), text)
+    return re.sub(r"(?<=\S)::(?=\n|$)", ":", text)
+
+
+def default_out(command: str) -> Path:
+    """The default output folder of ``command``: its own folder under :data:`mss_casadi.outputs.DEFAULT_OUT`.
+
+    One folder per command (``results/montecarlo/``, ``results/reproduce/``, ...), so that a follow-up command
+    does not overwrite another's files (e.g. ``reproduce``'s ``report.md`` and the figures it embeds).
+
+    Parameters
+    ----------
+    command : str
+        The command's name, e.g. ``"montecarlo"``.
+
+    Returns
+    -------
+    pathlib.Path
+        ``results/<command>``.
+    """
+    return Path(DEFAULT_OUT) / command
+
+
+def add_out_option(p: argparse.ArgumentParser, help: str | None = None) -> None:
+    """Add --out, the output folder (default :func:`default_out` of the command, e.g. ``results/montecarlo/``).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser (its ``prog`` ends in the command's name).
+    help : str or None, optional
+        The option's help text (default: the folder, the default and how to write the committed full run).
+    """
+    command = p.prog.split()[-1]
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        help=help
+        or f"output folder (default {default_out(command)}/, each command its own; "
+        "figures/ holds the committed full run: --out figures)",
+    )
 
 
 #: Attribute of the parsed arguments listing the option values out of range (see :func:`check_options`).
@@ -452,7 +521,7 @@ def print_json(obj) -> None:
     sys.stdout.write("\n")
 
 
-def out_dir(path: str | None) -> Path:
+def out_dir(path: str | None, command: str) -> Path:
     """The command's output folder (``--out``), created.
 
     The committed full run in ``figures/`` is written only when asked for (``--out figures``).
@@ -460,8 +529,10 @@ def out_dir(path: str | None) -> Path:
     Parameters
     ----------
     path : str or None
-        The folder given by ``--out``; None for the default, :data:`mss_casadi.outputs.DEFAULT_OUT`
-        (``results/``).
+        The folder given by ``--out``, used as given; None for the command's own, :func:`default_out`
+        (``results/<command>/``).
+    command : str
+        The command's name (``args.command``).
 
     Returns
     -------
@@ -473,4 +544,4 @@ def out_dir(path: str | None) -> Path:
     ConfigError
         If the folder cannot be created.
     """
-    return output_dir(path, default=DEFAULT_OUT)
+    return output_dir(path, default=default_out(command))

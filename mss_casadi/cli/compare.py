@@ -8,7 +8,14 @@ gives them) and the event times, and writes ``traj_vel[_aP].png/.pdf`` and
 from __future__ import annotations
 
 from mss_casadi.analyses.compare import COMPARE_LAWS, events_markdown, table_markdown
-from mss_casadi.cli.common import OUT_HELP, add_scenario_args, add_tf_option, config_from_args, out_dir, print_json
+from mss_casadi.cli.common import (
+    add_out_option,
+    add_scenario_args,
+    add_tf_option,
+    config_from_args,
+    out_dir,
+    print_json,
+)
 from mss_casadi.laws.userlaws import check_laws, resolve_laws
 from mss_casadi.studies import compare
 
@@ -28,7 +35,7 @@ def add_parser(sub) -> None:
     p.add_argument("--osg-c", type=float, metavar="C", help="aug. OSG Zhang penalty weight c")
     p.add_argument("--osg-d", type=float, metavar="D", help="aug. OSG Zhang penalty length d [m]")
     p.add_argument("--osg-eps", type=float, metavar="EPS", help="aug. OSG boundary-layer width [m/s]")
-    p.add_argument("--out", metavar="DIR", help=OUT_HELP)
+    add_out_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the tables")
     p.set_defaults(func=run)
 
@@ -42,7 +49,7 @@ def run(args) -> int:
 
     laws = resolve_laws(split_values(args.laws)) or COMPARE_LAWS  # after the configuration: its [laws] table
     check_laws(laws, cfg)
-    out = out_dir(args.out)
+    out = out_dir(args.out, args.command)
     result = compare.run(cfg, perturbations=None, laws=laws, progress=True)
     files = compare.write(result, out)
     (comp,) = result.comparisons

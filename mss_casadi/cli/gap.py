@@ -19,8 +19,8 @@ from pathlib import Path
 from mss_casadi.analyses.gap import REFERENCE_TERRAIN, auto_markdown, table_markdown
 from mss_casadi.campaign.spec import DEFAULT_DISPERSION, DISPERSIONS
 from mss_casadi.cli.common import (
-    OUT_HELP,
     add_map_args,
+    add_out_option,
     add_tf_option,
     add_vehicle_args,
     add_workers_option,
@@ -101,7 +101,7 @@ def add_parser(sub) -> None:
         help="intervals of the reference (default 100)",
     )
     p.add_argument("--solver", default="CLARABEL", metavar="NAME", help="cvxpy solver (default CLARABEL)")
-    p.add_argument("--out", metavar="DIR", help=OUT_HELP)
+    add_out_option(p)
     p.add_argument("--no-figures", action="store_true", help="write the tables but not the figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--quick", action="store_true", help=f"a short study: {QUICK_N} states (unless --n is given)")
@@ -170,7 +170,7 @@ def run(args) -> int:
     base, options = study_options(args)
     gcfg = gap.gap_config(base, **{k: v for k, v in options.items() if k != "auto_tf"})
     store = Path(args.store) if args.store else gcfg.campaign.default_store()
-    out = out_dir(args.out)
+    out = out_dir(args.out, args.command)
     study = gap.run(
         base, **options, store=store, workers=args.workers, scheduler=args.scheduler, progress=not args.no_progress
     )

@@ -17,12 +17,16 @@ from __future__ import annotations
 
 import math
 import sys
+from typing import TYPE_CHECKING
 
 from mss_casadi.cli.common import add_map_args, add_vehicle_args, config_from_args, count, print_json
 from mss_casadi.errors import ConfigError
 from mss_casadi.lcvx.cases import ap07_case
-from mss_casadi.lcvx.formulation import TERRAIN_MODES, LCVXProblem
+from mss_casadi.lcvx.result import TERRAIN_MODES
 from mss_casadi.model.mapsite import map_report, map_rows, map_site
+
+if TYPE_CHECKING:  # cvxpy takes 0.3 s to import: not for --help
+    from mss_casadi.lcvx.formulation import LCVXProblem
 
 __all__ = ["add_parser", "run", "parse_tf", "build_problem", "format_result"]
 
@@ -119,6 +123,8 @@ def build_problem(args) -> tuple[LCVXProblem, tuple, tuple, float, float | None]
         For ``--config`` with ``--case ap07``, an ``--m0`` not above the AP07 dry mass, a bad ``--tf``
         or a configuration that is not valid.
     """
+    from mss_casadi.lcvx.formulation import LCVXProblem
+
     common = dict(n_nodes=args.n, terrain_mode=args.terrain or "none", solver=args.solver)
     if args.case == "ap07":
         if args.config or getattr(args, "terrain_map", None):

@@ -15,8 +15,8 @@ from pathlib import Path
 from mss_casadi.campaign.spec import DEFAULT_DISPERSION, DISPERSIONS, INTEGRATORS, CampaignConfig
 from mss_casadi.campaign.stats import CASE_TEXT, TABLE_NUMBERS, paired_test_line, table_markdown
 from mss_casadi.cli.common import (
-    OUT_HELP,
     add_flight_args,
+    add_out_option,
     add_tf_option,
     add_vehicle_args,
     add_workers_option,
@@ -74,7 +74,7 @@ def add_output_options(p, *, json_help: str) -> None:
     json_help : str
         Help text of --json (what the command prints as JSON).
     """
-    p.add_argument("--out", metavar="DIR", help=OUT_HELP)
+    add_out_option(p)
     p.add_argument("--no-figures", action="store_true", help="write the tables but not the figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help=json_help)
@@ -187,7 +187,7 @@ def run(args) -> int:
     options = study_options(args)
     ccfg = study.campaign_config(**options)
     store = Path(args.store) if args.store else ccfg.default_store()
-    out = out_dir(args.out)
+    out = out_dir(args.out, args.command)
     result = study.run(
         **options,
         store=store,

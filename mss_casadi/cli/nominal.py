@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from mss_casadi.cli.common import OUT_HELP, add_scenario_args, config_from_args, out_dir, print_json
+from mss_casadi.cli.common import add_out_option, add_scenario_args, config_from_args, out_dir, print_json
 from mss_casadi.cli.simulate import format_summary
 from mss_casadi.studies import nominal
 
@@ -12,7 +12,7 @@ from mss_casadi.studies import nominal
 def add_parser(sub) -> None:
     p = sub.add_parser("nominal", help="the paper's nominal MSS-OTALG example and its figures", description=__doc__)
     add_scenario_args(p)
-    p.add_argument("--out", metavar="DIR", help=OUT_HELP)
+    add_out_option(p)
     p.add_argument("--json", action="store_true", help="print the summary and event times as JSON")
     p.add_argument(
         "--compare-rules",
@@ -24,7 +24,7 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     cfg = config_from_args(args)
-    out = out_dir(args.out)
+    out = out_dir(args.out, args.command)
     result = nominal.run(cfg, compare_rules=args.compare_rules and not args.json)
     files = nominal.write(result, out)
     if args.json:

@@ -142,7 +142,7 @@ def run(args) -> int:
     base = config_from_args(args, seed=False)  # first: its [laws] table; --seed is the campaign's
     grid = grid_from_args(args)
     store = Path(args.store) if args.store else DEFAULT_STORE
-    out = out_dir(args.out)
+    out = out_dir(args.out, args.command)
     laws = split_values(args.laws)
     result = study.run(
         base,

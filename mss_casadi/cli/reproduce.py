@@ -2,7 +2,15 @@
 
 from __future__ import annotations
 
-from mss_casadi.cli.common import OUT_HELP, add_scenario_args, add_workers_option, config_from_args, count, out_dir
+from mss_casadi.cli.common import (
+    add_out_option,
+    add_scenario_args,
+    add_workers_option,
+    config_from_args,
+    count,
+    out_dir,
+)
+from mss_casadi.outputs import DEFAULT_OUT
 
 #: Wall time of ``reproduce --quick`` on 2 cores, the compiled integrator cached: 65 s measured at a load of 2
 #: (the cores to itself), 179 s at a load of 4.5 (shared with other jobs) (README).
@@ -16,8 +24,14 @@ def add_parser(sub) -> None:
         action="store_true",
         help=f"a smaller run (n = 30 Monte Carlo states, 10 gap states, fewer check points): {QUICK_TIME}",
     )
-    p.add_argument("--out", metavar="DIR", help=OUT_HELP)
+    add_out_option(
+        p,
+        "output folder (default results/reproduce/; its campaign stores go to results/, where montecarlo, gap and "
+        "realism find them; with --out DIR the stores are in DIR too; figures/ holds the committed full run: "
+        "--out figures)",
+    )
     add_workers_option(p)
+    p.add_argument("--no-progress", action="store_true", help="no progress bars (each step's start and end is printed)")
     p.add_argument(
         "--steps",
         nargs="+",
@@ -40,8 +54,17 @@ def run(args) -> int:
     from mss_casadi.studies.reproduce import STEPS, reproduce
 
     cfg = config_from_args(args)
-    out = out_dir(args.out)
-    manifest = reproduce(cfg, out, quick=args.quick, workers=args.workers, steps=args.steps, seed=args.seed)
+    out = out_dir(args.out, args.command)
+    manifest = reproduce(
+        cfg,
+        out,
+        quick=args.quick,
+        workers=args.workers,
+        steps=args.steps,
+        seed=args.seed,
+        progress=not args.no_progress,
+        store_dir=None if args.out else DEFAULT_OUT,  # the commands' stores, found by montecarlo, gap and realism
+    )
     for name in args.steps or [s.name for s in STEPS]:
         step = manifest["steps"][name]
         print(f"{name:<12} {step['wall_time_s']:7.1f} s  {len(step['files'])} files")

@@ -20,11 +20,21 @@ from mss_casadi.laws.userlaws import check_laws, resolve_law
 from mss_casadi.lcvx.autotf import resolve_tf
 from mss_casadi.model.config import Config
 from mss_casadi.model.mapsite import MapSite, map_report, map_rows, map_site
-from mss_casadi.status import FAILED
+from mss_casadi.status import FAILED, FLIGHT_OUTCOMES, LANDED
+
+#: The exit statuses of ``simulate`` (its ``--help``; docs/getting-started.md, Exit status).
+EXIT_STATUSES = (
+    f"Exit status: 0 when the flight ran to an outcome ({', '.join(o for o in FLIGHT_OUTCOMES if o != FAILED)}: "
+    f"read status in the output), 1 when it {FAILED} (the integrator stopped) and, with --fail-unless-landed, for "
+    f"every outcome but {LANDED}; 2 for a user mistake (an option or configuration out of range: one line on "
+    "stderr); 130 when interrupted."
+)
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("simulate", help="one closed-loop run of a guidance law", description=__doc__)
+    p = sub.add_parser(
+        "simulate", help="one closed-loop run of a guidance law", description=__doc__, epilog=EXIT_STATUSES
+    )
     p.add_argument(
         "--law",
         default="mss-otalg",
@@ -35,6 +45,11 @@ def add_parser(sub) -> None:
     add_tf_option(p)
     add_flight_args(p)
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    p.add_argument(
+        "--fail-unless-landed",
+        action="store_true",
+        help=f"exit with status 1 unless the outcome is {LANDED} (for scripts; the output is the same)",
+    )
     p.set_defaults(func=run)
 
 
@@ -104,4 +119,24 @@ def run(args) -> int:
         print_json({**res.summary.to_dict(), **rep})
     else:
         print(format_summary(res.summary, map_rows(rep) if rep else ()))
-    return 0 if res.summary.status != FAILED else 1
+    return exit_status(res.summary.status, fail_unless_landed=args.fail_unless_landed)
+
+
+def exit_status(status: str, *, fail_unless_landed: bool = False) -> int:
+    """The exit status of a flight's outcome (:data:`EXIT_STATUSES`).
+
+    Parameters
+    ----------
+    status : str
+        The outcome, one of :data:`mss_casadi.status.FLIGHT_OUTCOMES`.
+    fail_unless_landed : bool, optional
+        1 for every outcome but ``landed`` (``--fail-unless-landed``); default False: 1 for ``failed`` only.
+
+    Returns
+    -------
+    int
+        0 or 1.
+    """
+    if status == FAILED or (fail_unless_landed and status != LANDED):
+        return 1
+    return 0

@@ -195,7 +195,7 @@ def run(args) -> int:
     base = config_from_args(args, seed=False)  # first: its [laws] table may name --laws; --seed is the campaign's
     grid = grid_from_args(args)
     store = Path(args.store) if args.store else DEFAULT_STORE
-    out = out_dir(args.out)
+    out = out_dir(args.out, args.command)
     result = study.run(
         base, grid=grid, store=store, workers=args.workers, scheduler=args.scheduler, progress=not args.no_progress
     )

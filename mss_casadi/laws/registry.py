@@ -52,6 +52,7 @@ __all__ = [
     "scoped_registry",
     "get_law",
     "law_names",
+    "USER_LAW_FORMS",
     "runtime_fields",
     "law_label",
     "law_color",
@@ -315,6 +316,13 @@ def runtime_fields() -> tuple[tuple[str | None, str], ...]:
     return tuple(fields)
 
 
+#: The forms of a law that is not registered, named by every unknown-law message (:func:`get_law`, the campaigns').
+USER_LAW_FORMS = (
+    "or give a user law as FILE.py:NAME (a function NAME in a Python file) or package.module:NAME (in an "
+    "importable module), see docs/user-laws.md"
+)
+
+
 def law_names() -> tuple[str, ...]:
     """Names of every registered law, built-in laws first (the order of tables and plots)."""
     return tuple(_REGISTRY)
@@ -330,7 +338,7 @@ def get_law(name: str) -> Law:
     try:
         return _REGISTRY[name]
     except (KeyError, TypeError):
-        raise ConfigError(f"unknown guidance law {name!r}; choose one of {list(_REGISTRY)}") from None
+        raise ConfigError(f"unknown guidance law {name!r}; choose one of {list(_REGISTRY)}, {USER_LAW_FORMS}") from None
 
 
 def check_law(name: str) -> str:

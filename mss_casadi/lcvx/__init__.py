@@ -120,10 +120,10 @@ if TYPE_CHECKING:
     from mss_casadi.lcvx.cases import ap07_case, solve_reference
     from mss_casadi.lcvx.common import LENGTH_SCALE, TIME_SCALE
     from mss_casadi.lcvx.energy import energy_optimal
-    from mss_casadi.lcvx.formulation import TERRAIN_MODES, LCVXProblem
+    from mss_casadi.lcvx.formulation import LCVXProblem
     from mss_casadi.lcvx.mpc import LCVXMPC
     from mss_casadi.lcvx.mpclaw import MPC_LAWS, register_mpc_laws
-    from mss_casadi.lcvx.result import PATH_SUBSTEPS, EnergyOptimalResult, LCVXResult
+    from mss_casadi.lcvx.result import PATH_SUBSTEPS, TERRAIN_MODES, EnergyOptimalResult, LCVXResult
     from mss_casadi.lcvx.terrain import convex_terrain_lines
 
 #: Where each public name is defined. The names are loaded on first use (PEP 562): cvxpy takes seconds to
@@ -131,7 +131,7 @@ if TYPE_CHECKING:
 _EXPORTS = {
     "LENGTH_SCALE": "common",
     "TIME_SCALE": "common",
-    "TERRAIN_MODES": "formulation",
+    "TERRAIN_MODES": "result",
     "PATH_SUBSTEPS": "result",
     "LCVXResult": "result",
     "LCVXProblem": "formulation",

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-from mss_casadi.lcvx.formulation import LCVXProblem
-from mss_casadi.lcvx.result import LCVXResult
 from mss_casadi.model.config import Planet, Vehicle
+
+if TYPE_CHECKING:
+    from mss_casadi.lcvx.result import LCVXResult
 
 __all__ = ["ap07_case", "solve_reference"]
 
@@ -44,6 +46,8 @@ def solve_reference(
     >>> res.status, round(res.fuel_used_kg)
     ('optimal', 342)
     """
+    from mss_casadi.lcvx.formulation import LCVXProblem  # here: cvxpy takes 0.3 s to import (mss-casadi --help)
+
     prob = LCVXProblem(vehicle, planet, **options)
     if tf is None:
         return prob.solve_free_tf(r0, v0, m0)

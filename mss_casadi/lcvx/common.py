@@ -16,7 +16,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import cvxpy as cp
 import numpy as np
 
 from mss_casadi.errors import ConfigError
@@ -49,8 +48,9 @@ ACC_SCALE = LENGTH_SCALE / TIME_SCALE**2
 
 #: Length of the LCVX state (r, v, m): the positions of STATE before its lag part.
 LCVX_STATE_SIZE = STATE.m + 1
-#: cvxpy statuses of a solved convex problem.
-SOLVED = (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
+#: cvxpy statuses of a solved convex problem, ``cp.OPTIMAL`` and ``cp.OPTIMAL_INACCURATE`` (as text: this module is
+#: imported by the command line's parser, cvxpy takes 0.3 s to import; tests/lcvx/test_lcvx.py compares them).
+SOLVED = ("optimal", "optimal_inaccurate")
 
 
 def lcvx_state(r, v, m) -> np.ndarray:
@@ -114,6 +114,8 @@ def check_solver(solver: str) -> str:
     ConfigError
         If ``solver`` is not an installed cvxpy solver (the message lists those that are).
     """
+    import cvxpy as cp
+
     if not isinstance(solver, str) or solver.upper() not in cp.installed_solvers():
         raise ConfigError(
             f"solver = {solver!r} is not an installed cvxpy solver; choose one of {sorted(cp.installed_solvers())}"

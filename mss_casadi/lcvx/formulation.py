@@ -30,16 +30,13 @@ from mss_casadi.lcvx.common import (
     default_solver_options,
     zoh_constraints,
 )
-from mss_casadi.lcvx.result import LCVXResult
+from mss_casadi.lcvx.result import TERRAIN_MODES, LCVXResult
 from mss_casadi.lcvx.verify import make_result
 from mss_casadi.model.config import Planet, Terrain, Vehicle
 from mss_casadi.status import INFEASIBLE, SOLVER_ERROR
 from mss_casadi.validate import integer, number, positive
 
-__all__ = ["TERRAIN_MODES", "LCVXProblem"]
-
-#: Terrain variants of :class:`LCVXProblem`.
-TERRAIN_MODES = ("none", "convex", "exact")
+__all__ = ["LCVXProblem"]
 
 _Z_FLOOR = math.log(1e-6)  # ln(m/m_ref) bound standing in for "no bound"
 

@@ -12,7 +12,11 @@ import numpy as np
 from mss_casadi.outputs import jsonable
 from mss_casadi.status import OPTIMAL
 
-__all__ = ["PATH_SUBSTEPS", "LCVXResult", "EnergyOptimalResult"]
+__all__ = ["TERRAIN_MODES", "PATH_SUBSTEPS", "LCVXResult", "EnergyOptimalResult"]
+
+#: Terrain variants of :class:`~mss_casadi.lcvx.formulation.LCVXProblem` (:attr:`LCVXResult.terrain_mode`); here,
+#: not in the formulation, so that the command line's parser has them without importing cvxpy.
+TERRAIN_MODES = ("none", "convex", "exact")
 
 #: Points per interval at which :attr:`LCVXResult.min_path_clearance_m` checks the path.
 PATH_SUBSTEPS = 8

@@ -58,7 +58,6 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
-from scipy.special import exp1
 
 from mss_casadi.errors import ConfigError
 from mss_casadi.model.config import Terrain
@@ -338,6 +337,8 @@ def rock_fraction(k: float, d) -> np.ndarray:
 
 def _rock_tail(q: float, a: float) -> float:
     """``int_a^inf exp(-q x) / x^2 dx = exp(-q a) / a - q E1(q a)``."""
+    from scipy.special import exp1  # here: scipy.special takes 0.25 s to import (every command's --help)
+
     return float(math.exp(-q * a) / a - q * exp1(q * a))
 
 

@@ -8,6 +8,8 @@ writes ``checks.md``; ``report`` is the section of ``report.md``.
 
 from __future__ import annotations
 
+import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -98,7 +100,14 @@ def run(
     n_states = validate.integer("n_states", n_states, 0, "must be a non-negative integer; e.g. 6")
     pfts = validate.flag("pfts", pfts)
     progress = validate.flag("progress", progress)
+    t0 = time.perf_counter()
     results = run_checks(cfg, samples=samples, seed=seed, names=names)
+    if progress:  # the symbolic checks (about 1 s) have no bar: a line, then the PFTS flights' bar
+        print(
+            f"checks: {len(results)} symbolic checks at {samples} random points in {time.perf_counter() - t0:.1f} s",
+            file=sys.stderr,
+            flush=True,
+        )
     ev = evaluate_pfts(cfg, n_states=n_states, p1=p1, theta=theta, progress=progress) if pfts else None
     return ChecksStudy(results, ev)
 

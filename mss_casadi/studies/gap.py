@@ -8,7 +8,8 @@ and ``gap_nominal_trajectories``; ``report`` is the section of ``report.md``.
 
 A reproduction (quick: ``n=10``; full: ``n=300``)::
 
-    result = run(cfg, n=10, seed=0, store=out / "campaign.sqlite", workers=workers, progress=progress)
+    store = gap_config(cfg, n=10, seed=0).campaign.default_store(out)  # the Monte Carlo study's store
+    result = run(cfg, n=10, seed=0, store=store, workers=workers, progress=progress)
     files = write(result, out)
     markdown = report(result)
 """

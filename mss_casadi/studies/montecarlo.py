@@ -10,7 +10,8 @@ over all pairs that did not fail);
 
 A reproduction (quick: ``n=30``; full: ``n=300``)::
 
-    result = run(cfg, n=30, seed=0, store=out / "campaign.sqlite", workers=workers, progress=progress)
+    ccfg = campaign_config(cfg, n=30, seed=0)
+    result = run(cfg, n=30, seed=0, store=ccfg.default_store(out), workers=workers, progress=progress)
     files = write(result, out)
     markdown = report(result)
 """
@@ -328,7 +329,12 @@ def report(result: MonteCarloStudy) -> str:
         The Markdown sections.
     """
     ccfg, res = result.config, result.campaign
-    where = f"in [{res.store_path.name}]({res.store_path.name})" if res.store_path else "(not stored)"
+    # the store's name, not a link: it is a local file (git ignores *.sqlite; figures/report.md would link nothing)
+    where = (
+        f"in the SQLite store `{res.store_path.name}` (a local file, not committed)"
+        if res.store_path
+        else "(not stored)"
+    )
     runs = sum(st["runs"] for laws in result.statistics["cases"].values() for st in laws.values())
     md = [
         f"Campaign {ccfg.campaign_id}: n = {ccfg.n}, seed = {ccfg.seed}, Table 1 read as {ccfg.dispersion}; "

@@ -15,9 +15,10 @@ from __future__ import annotations
 import importlib.metadata
 import json
 import platform
+import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from mss_casadi import validate
@@ -26,7 +27,7 @@ from mss_casadi.model.config import Config, config_to_toml
 from mss_casadi.outputs import jsonable
 from mss_casadi.studies import get_study
 
-__all__ = ["Step", "STEPS", "RunOptions", "reproduce", "package_versions"]
+__all__ = ["Step", "STEPS", "RunOptions", "reproduce", "package_versions", "campaign_store"]
 
 
 #: Monte Carlo states of the full and the quick reproduction, of the quick gap study and of the quick
@@ -54,6 +55,16 @@ class RunOptions:
     seed: int | None = None
     """One seed for every step that draws (None: :data:`CAMPAIGN_SEED`, :data:`CHECKS_SEED` and the
     configuration's ``scenario.seed``)."""
+    store_dir: Path | None = None
+    """Folder of the campaign steps' stores (None: ``out``); the command line's default is the commands' own,
+    ``results/``, so that ``montecarlo``, ``gap`` and ``realism`` find the reproduction's runs."""
+    cfg: Config = field(default_factory=Config)
+    """Configuration of every step (its campaign names the store, :func:`campaign_store`)."""
+
+    @property
+    def stores(self) -> Path:
+        """Folder of the stores: ``store_dir``, else ``out``."""
+        return self.out if self.store_dir is None else Path(self.store_dir)
 
     @property
     def campaign_seed(self) -> int:
@@ -72,19 +83,43 @@ def _campaign(cfg: Config, n: int, seed: int = CAMPAIGN_SEED):
     return CampaignConfig(n=n, seed=seed, base=cfg)
 
 
-def _store(out: Path) -> Path:
-    return out / "campaign.sqlite"
+#: Name of the campaign store in a reproduction's folder before the store was named by its campaign id; a folder
+#: that holds one keeps using it.
+LEGACY_STORE = "campaign.sqlite"
 
 
-def _no_options(run: RunOptions) -> dict:
-    return {}
+def campaign_store(run: RunOptions) -> Path:
+    """The store of the Monte Carlo and gap steps: the campaign's own in :attr:`RunOptions.stores`.
+
+    That is :meth:`~mss_casadi.campaign.spec.CampaignConfig.default_store` of the campaign (``montecarlo-<campaign
+    id>.sqlite``), the file ``mss-casadi montecarlo`` and ``gap`` open for the same campaign, unless the folder
+    holds a :data:`LEGACY_STORE` of an earlier reproduction.
+
+    Parameters
+    ----------
+    run : RunOptions
+        The reproduction's options (configuration, seed, folders).
+
+    Returns
+    -------
+    pathlib.Path
+        The store's path.
+    """
+    legacy = run.stores / LEGACY_STORE
+    if legacy.exists():
+        return legacy
+    return _campaign(run.cfg, QUICK_N if run.quick else FULL_N, run.campaign_seed).default_store(run.stores)
+
+
+def _progress_options(run: RunOptions) -> dict:
+    return {"progress": run.progress}
 
 
 def _montecarlo_options(run: RunOptions) -> dict:
     return dict(
         n=QUICK_N if run.quick else FULL_N,
         seed=run.campaign_seed,
-        store=_store(run.out),
+        store=campaign_store(run),
         workers=run.workers,
         progress=run.progress,
     )
@@ -94,19 +129,19 @@ def _gap_options(run: RunOptions) -> dict:
     return dict(
         n=QUICK_GAP_N if run.quick else FULL_N,
         seed=run.campaign_seed,
-        store=_store(run.out),
+        store=campaign_store(run),
         workers=run.workers,
         progress=run.progress,
     )
 
 
 def _realism_options(run: RunOptions) -> dict:
-    from mss_casadi.analyses.realism import QUICK_GRID, RealismGrid
+    from mss_casadi.analyses.realism import DEFAULT_STORE, QUICK_GRID, RealismGrid
 
     grid = QUICK_GRID.with_(n=QUICK_REALISM_N) if run.quick else RealismGrid(n=FULL_N)
     return dict(
         grid=grid.with_(seed=run.campaign_seed),
-        store=run.out / "realism.sqlite",
+        store=run.stores / DEFAULT_STORE.name,  # the realism command's store when run.stores is results/
         workers=run.workers,
         progress=run.progress,
     )
@@ -136,13 +171,13 @@ class Step:
 
 
 STEPS: list[Step] = [
-    Step("nominal", _no_options),
-    Step("compare", _no_options),
+    Step("nominal", _progress_options),
+    Step("compare", _progress_options),
     Step("montecarlo", _montecarlo_options),
     Step("gap", _gap_options),
     Step("checks", _checks_options),
     Step("realism", _realism_options),
-    Step("beyond", _no_options),
+    Step("beyond", _progress_options),
 ]
 
 
@@ -173,6 +208,8 @@ def reproduce(
     progress: bool = True,
     steps: list[str] | None = None,
     seed: int | None = None,
+    store_dir: str | Path | None = None,
+    announce: bool = True,
 ) -> dict:
     """Run every step (or ``steps``) into ``out``; write ``report.md``, ``manifest.json`` and ``config.toml``.
 
@@ -191,11 +228,15 @@ def reproduce(
     workers : int or None, optional
         Processes of the campaign steps: 0 runs in this process, W >= 1 a pool of W; None for all cores.
     progress : bool, optional
-        Show progress bars on stderr (default True).
+        Show the steps' progress bars and lines on stderr (default True).
     steps : list of str or None, optional
         Names of the steps to run (of :data:`STEPS`); None for every step.
     seed : int or None, optional
         One seed for every step that draws (:class:`RunOptions`); None for each step's own seed.
+    store_dir : str or pathlib.Path or None, optional
+        Folder of the campaign steps' stores (:func:`campaign_store`, ``realism.sqlite``); None (default): ``out``.
+    announce : bool, optional
+        Print each step on stderr as it starts and ends (``step 3/7 montecarlo ...``, ``... done in 132 s``).
 
     Returns
     -------
@@ -217,7 +258,8 @@ def reproduce(
     if seed is not None:
         seed = validate.integer("seed", seed, 0, "must be a non-negative integer; e.g. 0")
         cfg = cfg.with_(scenario={"seed": seed})
-    run = RunOptions(Path(out), quick=quick, workers=workers, progress=progress, seed=seed)
+    stores = None if store_dir is None else Path(store_dir)
+    run = RunOptions(Path(out), quick=quick, workers=workers, progress=progress, seed=seed, store_dir=stores, cfg=cfg)
     toml = config_to_toml(cfg)
     manifest = {
         "quick": quick,
@@ -233,15 +275,23 @@ def reproduce(
     run.out.mkdir(parents=True, exist_ok=True)
     (run.out / "config.toml").write_text(toml)
     manifest["config_toml"] = toml
-    for step in STEPS:
-        if steps and step.name not in steps:
-            continue
+    _run_steps([step for step in STEPS if not steps or step.name in steps], cfg, run, manifest, announce)
+    (run.out / "report.md").write_text(_report(manifest, quick))
+    return manifest
+
+
+def _run_steps(todo: list[Step], cfg: Config, run: RunOptions, manifest: dict, announce: bool) -> None:
+    """Run ``todo`` in turn into ``manifest["steps"]``, writing ``manifest.json`` after each; announce each on stderr."""
+    for k, step in enumerate(todo, 1):
+        if announce:
+            print(f"step {k}/{len(todo)} {step.name} ...", file=sys.stderr, flush=True)
         t0 = time.perf_counter()
         res = step.run(cfg, run)
         manifest["steps"][step.name] = {"wall_time_s": time.perf_counter() - t0, **res}
         (run.out / "manifest.json").write_text(json.dumps(jsonable(manifest), indent=2))
-    (run.out / "report.md").write_text(_report(manifest, quick))
-    return manifest
+        if announce:
+            took = manifest["steps"][step.name]["wall_time_s"]
+            print(f"step {k}/{len(todo)} {step.name} done in {took:.0f} s ({len(res['files'])} files)", file=sys.stderr)
 
 
 def _seeds(cfg: Config, run: RunOptions) -> dict:

@@ -561,8 +561,9 @@ def test_study_numbers_and_report(serial):
     md = study.report(result)
     assert md.startswith(
         f"Campaign {SMALL.campaign_id}: n = {N}, seed = {SMALL.seed}, Table 1 read as sd; "
-        f"{len(serial.rows)} runs in [serial.sqlite](serial.sqlite)."
+        f"{len(serial.rows)} runs in the SQLite store `serial.sqlite` (a local file, not committed)."
     )
+    assert "](serial.sqlite)" not in md  # issue 26, item 13: no link to a file git ignores (figures/report.md)
     assert "## Table 2 and Fig. landingDispersion_0aP (a_p = 0)" in md
     assert "## Table 3 and Fig. landingDispersion_aP (a_p != 0)" in md
     assert table_markdown(result.statistics, "perturbed", law_labels()) in md

@@ -93,7 +93,8 @@ class _Written(Exception):
     ],
 )
 def test_every_command_writes_to_results_by_default(tmp_path, monkeypatch, command, study):
-    """Issue 11, item 1: without --out nothing lands in figures/ (the committed full run), all goes to results/."""
+    """Issue 11, item 1: without --out nothing lands in figures/ (the committed full run), all goes to results/
+    (issue 26, item 11: into the command's own folder, results/<command>/)."""
     import importlib
 
     mod = importlib.import_module(f"mss_casadi.studies.{study}")
@@ -106,8 +107,8 @@ def test_every_command_writes_to_results_by_default(tmp_path, monkeypatch, comma
     monkeypatch.chdir(tmp_path)
     with pytest.raises(_Written) as exc:
         main(command + ["--no-progress"] if study in ("montecarlo", "gap", "sweep") else command)
-    assert str(exc.value.args[0]) == "results"
-    assert (tmp_path / "results").is_dir() and not (tmp_path / "figures").exists()
+    assert str(exc.value.args[0]) == f"results/{command[0]}"
+    assert (tmp_path / "results" / command[0]).is_dir() and not (tmp_path / "figures").exists()
 
 
 def test_out_figures_only_when_asked(tmp_path, monkeypatch):

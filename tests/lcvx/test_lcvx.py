@@ -466,3 +466,12 @@ def test_solve_reference_one_shot():
     assert res.status == OPTIMAL and res.iterations >= 2
     with pytest.raises(ConfigError):
         energy_optimal(NOMINAL_R0, NOMINAL_V0, -1.0)
+
+
+def test_solved_statuses_are_cvxpy_s():
+    """lcvx.common names cvxpy's statuses as text (so that the command line's parser does not import cvxpy)."""
+    import cvxpy as cp
+
+    from mss_casadi.lcvx.common import SOLVED
+
+    assert SOLVED == (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)

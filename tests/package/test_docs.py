@@ -102,3 +102,15 @@ def test_plain_bars_in_docstrings_are_escaped_outside_literals():
     assert repofiles.escape_bars("|x|, |y| <= 3000 m") == r"\|x\|, \|y\| <= 3000 m"
     assert repofiles.escape_bars("``|v|`` and :math:`|v|`") == "``|v|`` and :math:`|v|`"
     assert repofiles.escape_bars("+---+---+") == "+---+---+"
+
+
+def test_a_range_constant_shows_its_numbers():
+    """Issue 26, item 13: ``in [:data:`ISP_RANGE_S`]`` reads ``in [10, 10000]`` on the page, not the constant's name."""
+    from mss_casadi.model.config import ISP_RANGE_S, M0_RANGE_KG, MAX_DISTANCE_M
+
+    rows = _rows()
+    page = configref.render()
+    assert "ISP_RANGE_S" not in page and "M0_RANGE_KG" not in page and "MAX_DISTANCE_M" not in page
+    assert f"in [{ISP_RANGE_S[0]:g}, {ISP_RANGE_S[1]:g}]" in rows[("vehicle", "isp")][4]
+    assert f"in [{M0_RANGE_KG[0]:g}, {M0_RANGE_KG[1]:g}]" in rows[("vehicle", "m0")][4]
+    assert f"{MAX_DISTANCE_M:g}" in rows[("scenario", "r0")][4]

@@ -68,7 +68,7 @@ def test_every_output_is_written(quick):
 def test_report_numbers_are_the_stored_results(quick, nominal_flights):
     report = (quick / "report.md").read_text()
     ccfg = _campaign(Config(), QUICK_N)
-    rows = RunStore(quick / "campaign.sqlite", ccfg).rows(n=QUICK_N)
+    rows = RunStore(ccfg.default_store(quick), ccfg).rows(n=QUICK_N)  # named by the campaign id (issue 26, item 12)
     assert len(rows) == QUICK_N * len(ccfg.laws) * len(ccfg.cases)
     stats = campaign_statistics(rows, ccfg.laws, ccfg.cases)
     for case in ccfg.cases:
@@ -81,12 +81,12 @@ def test_report_numbers_are_the_stored_results(quick, nominal_flights):
 
 def test_rerun_resumes_from_the_store(quick):
     ccfg = _campaign(Config(), QUICK_N)
-    before = RunStore(quick / "campaign.sqlite", ccfg).rows()
+    before = RunStore(ccfg.default_store(quick), ccfg).rows()
     assert main(["reproduce", "--quick", "--out", str(quick), "--steps", "montecarlo"]) == 0
     report = (quick / "report.md").read_text()
     assert "## Fig. bigPlot" in report  # the other steps' sections are kept
     # nothing was run again: the rows, their wall times included, are the stored ones
-    assert RunStore(quick / "campaign.sqlite", ccfg).rows() == before
+    assert RunStore(ccfg.default_store(quick), ccfg).rows() == before
 
 
 def test_bad_input(capsys):
@@ -217,3 +217,29 @@ def test_no_progress_bar_when_nothing_is_left_to_run(capsys):
 
     run_tasks([], lambda rows: None, workers=0, progress=True)
     assert capsys.readouterr().err == ""
+
+
+def test_each_step_is_announced_as_it_starts_and_ends(tmp_path, fake_steps, capsys):
+    """Issue 26, item 10: reproduce prints each step on stderr as it starts and ends, not only the table at the end."""
+    assert main(["reproduce", "--quick", "--out", str(tmp_path)]) == 0
+    err = capsys.readouterr().err.splitlines()
+    names = ["nominal", "compare", "montecarlo", "gap", "checks", "realism", "beyond"]
+    starts = [f"step {k}/7 {name} ..." for k, name in enumerate(names, 1)]
+    assert [ln for ln in err if ln.endswith(" ...")] == starts
+    ends = [ln for ln in err if " done in " in ln]
+    assert [ln.split(" done in ")[0] for ln in ends] == [s[: -len(" ...")] for s in starts]
+    assert all(ln.endswith("s (1 files)") for ln in ends)
+    assert err.index(starts[2]) < err.index(ends[2]) < err.index(starts[3])  # in turn
+    assert main(["reproduce", "--quick", "--out", str(tmp_path), "--steps", "gap", "checks"]) == 0
+    assert [ln for ln in capsys.readouterr().err.splitlines() if ln.endswith(" ...")] == [
+        "step 1/2 gap ...",
+        "step 2/2 checks ...",
+    ]
+
+
+@pytest.mark.parametrize("argv, shown", [([], True), (["--no-progress"], False)])
+def test_every_step_gets_the_progress_option(tmp_path, fake_steps, argv, shown):
+    """Issue 26, item 10: nominal, compare, checks and beyond show their bars or lines too (--no-progress: none)."""
+    assert main(["reproduce", "--quick", "--out", str(tmp_path), *argv]) == 0
+    got = _options(fake_steps)
+    assert {name: opts.get("progress") for name, (_, opts) in got.items()} == dict.fromkeys(got, shown)

@@ -16,6 +16,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,13 +25,14 @@ from mss_casadi.campaign.spec import CampaignConfig
 from mss_casadi.campaign.store import RecordTable
 from mss_casadi.errors import ConfigError
 from mss_casadi.lcvx.common import check_solver
-from mss_casadi.lcvx.formulation import LCVXProblem
 from mss_casadi.lcvx.result import LCVXResult
-from mss_casadi.lcvx.tfsearch import SWITCH_SEARCHES
 from mss_casadi.model.barriers import terrain_model
 from mss_casadi.model.config import Config
 from mss_casadi.status import FAILED
 from mss_casadi.validate import integer
+
+if TYPE_CHECKING:
+    from mss_casadi.lcvx.formulation import LCVXProblem
 
 __all__ = [
     "REFERENCE_TERRAIN",
@@ -92,6 +94,8 @@ class GapConfig:
         object.__setattr__(self, "n_nodes", integer("n_nodes", self.n_nodes, 2, "must be an integer >= 2; e.g. 100"))
         if self.terrain not in REFERENCE_TERRAIN:
             raise ConfigError(f"terrain = {self.terrain!r} is unknown; choose one of {list(REFERENCE_TERRAIN)}")
+        from mss_casadi.lcvx.tfsearch import SWITCH_SEARCHES  # here: it imports cvxpy (0.3 s; not for --help)
+
         object.__setattr__(self, "solver", check_solver(self.solver))
         if self.search not in SWITCH_SEARCHES:
             raise ConfigError(f"search = {self.search!r} is unknown; choose one of {list(SWITCH_SEARCHES)}")
@@ -154,6 +158,8 @@ def reference_problem(gcfg: GapConfig, terrain_mode: str = "none") -> LCVXProble
     LCVXProblem
         The compiled problem.
     """
+    from mss_casadi.lcvx.formulation import LCVXProblem  # here: it imports cvxpy (0.3 s; not for --help)
+
     key = (json.dumps(gcfg.reference_settings(), sort_keys=True), terrain_mode)
     prob = _PROBLEMS.get(key)
     if prob is None:
