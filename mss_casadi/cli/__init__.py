@@ -21,7 +21,19 @@ from mss_casadi.errors import ConfigError
 __all__ = ["main", "COMMANDS"]
 
 #: Command modules, in the order ``--help`` lists them. A module that does not exist yet is skipped.
-COMMANDS = ("simulate", "nominal", "compare", "montecarlo", "lcvx", "gap", "checks", "sweep", "realism", "reproduce")
+COMMANDS = (
+    "simulate",
+    "nominal",
+    "compare",
+    "montecarlo",
+    "lcvx",
+    "gap",
+    "checks",
+    "sweep",
+    "realism",
+    "reproduce",
+    "site",
+)
 
 
 class Parser(argparse.ArgumentParser):

@@ -14,11 +14,13 @@ from __future__ import annotations
 import argparse
 
 from mss_casadi.cli.common import add_flight_args, add_scenario_args, add_tf_option, config_from_args, print_json
+from mss_casadi.errors import ConfigError
 from mss_casadi.integrate.simulate import simulate
 from mss_casadi.laws.registry import law_names
 from mss_casadi.laws.userlaws import check_laws, resolve_law
 from mss_casadi.lcvx.autotf import resolve_tf
 from mss_casadi.model.config import Config
+from mss_casadi.model.hazard import HAZARD_DEFAULTS, site_safety
 from mss_casadi.model.mapsite import MapSite, map_report, map_rows, map_site
 from mss_casadi.status import FAILED, FLIGHT_OUTCOMES, LANDED
 
@@ -49,6 +51,12 @@ def add_parser(sub) -> None:
         "--fail-unless-landed",
         action="store_true",
         help=f"exit with status 1 unless the outcome is {LANDED} (for scripts; the output is the same)",
+    )
+    p.add_argument(
+        "--allow-unsafe-site",
+        action="store_true",
+        help="fly to a map site that the hazard check finds unsafe (slope or roughness beyond the limits; "
+        "mss-casadi site)",
     )
     p.set_defaults(func=run)
 
@@ -106,7 +114,38 @@ def map_config(args: argparse.Namespace) -> tuple[Config, MapSite | None]:
         return cfg, None
     ms = map_site(cfg.terrain)  # cached: resolve_terrain read it
     ms.check_region(cfg.scenario.r0)
+    if not getattr(args, "allow_unsafe_site", False):
+        check_site_safety(ms)
     return cfg, ms
+
+
+def check_site_safety(ms: MapSite) -> None:
+    """A ConfigError if the site is unsafe for the lander (:func:`~mss_casadi.model.hazard.site_safety`).
+
+    A map coarser than the lander (its footprint more than twice the lander's diameter) cannot show hazards at the
+    lander's scale: the site is then not judged (``mss-casadi site`` reports it at the map's scale).
+
+    Parameters
+    ----------
+    ms : MapSite
+        The map and the site.
+
+    Raises
+    ------
+    ConfigError
+        One line: the site's slope and roughness against the limits, the nearest safe cell, and the fix.
+    """
+    rep = site_safety(ms.tmap, ms.site, 100.0)
+    if rep["safe"] or rep["footprint_m"] > 2 * HAZARD_DEFAULTS["lander_diameter_m"]:
+        return
+    near = rep["nearest_safe_site"]
+    hint = f"the nearest safe cell is ({near[0]:g}, {near[1]:g}) m; " if near else ""
+    raise ConfigError(
+        f"the landing site ({ms.site[0]:g}, {ms.site[1]:g}) m on {ms.spec} is unsafe for a "
+        f"{HAZARD_DEFAULTS['lander_diameter_m']:g} m lander: slope {rep['slope_deg']:.1f} deg (limit "
+        f"{rep['slope_max_deg']:g}), roughness {rep['roughness_m']:.2f} m (limit {rep['roughness_max_m']:g}); {hint}"
+        f"see 'mss-casadi site', or fly it anyway with --allow-unsafe-site"
+    )
 
 
 def run(args) -> int:

@@ -46,7 +46,9 @@ def test_synthetic_map_lands(capsys):
     # the site: the grid node nearest the centre with no higher ground within 20 m (high_site_near), (-38, 24)
     site = high_site_near(map_terrain("synthetic:0").tmap, (0.0, 0.0), 20.0)
     assert site == (-38.0, 24.0)
-    code, out, _ = _run(capsys, ["simulate", "--terrain", "synthetic:0", *_site_argv(site), *NEAR, "--json"])
+    # the site is on a crater rim: unsafe for a 10 m lander, flown here on purpose (the next test: refused)
+    argv = ["simulate", "--terrain", "synthetic:0", *_site_argv(site), *NEAR, "--json", "--allow-unsafe-site"]
+    code, out, _ = _run(capsys, argv)
     res = json.loads(out)
     assert code == 0 and res["status"] == "landed" and res["map_violated"] is False
     t = res["terrain"]
@@ -58,7 +60,9 @@ def test_synthetic_map_lands(capsys):
 
 
 def test_synthetic_nominal_state_is_off_the_map(capsys):
-    code, out, err = _run(capsys, ["simulate", "--terrain", "synthetic:0", "--site", "-38", "24"])
+    code, out, err = _run(
+        capsys, ["simulate", "--terrain", "synthetic:0", "--site", "-38", "24", "--allow-unsafe-site"]
+    )
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert "flight's region" in err and "--r0 within 962 m" in err  # 1000 - 38: the west edge is nearest
 
@@ -116,3 +120,26 @@ def test_gap_and_realism_take_a_map(command, capsys):
     flag = "--map" if command == "gap" else "--terrain"
     code, out, err = _run(capsys, [command, flag, "synthetic:0", "--site", "5000", "0", "--quick"])
     assert code == 2 and "off the terrain map synthetic:0" in err and "Traceback" not in err
+
+
+def test_an_unsafe_site_is_refused_and_a_safe_one_flown(capsys):
+    # (-38, 24) is on a crater rim: 13.7 deg and 2.03 m of roughness under a 10 m lander (limits 10 deg, 0.2 m)
+    code, out, err = _run(capsys, ["simulate", "--terrain", "synthetic:0", "--site", "-38", "24", *NEAR])
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert "unsafe for a 10 m lander: slope 13.7 deg" in err and "--allow-unsafe-site" in err
+    assert "the nearest safe cell is (-50, 46) m" in err
+    # (52, 76): safe (4.45 deg, 0.197 m) and a high point with a one-cell pad: it lands (measured 306.26 kg)
+    code, out, err = _run(capsys, ["simulate", "--terrain", "synthetic:0", "--site", "52", "76", *NEAR, "--json"])
+    res = json.loads(out)
+    assert code == 0 and res["status"] == "landed" and res["min_terrain_clearance_m"] > 0
+    assert res["touchdown_slope_deg"] < 10.0
+
+
+def test_site_command_prints_and_draws(capsys, tmp_path):
+    code, out, err = _run(
+        capsys, ["site", "--terrain", "synthetic:0", "--site", "52", "76", "--json", "--out", str(tmp_path)]
+    )
+    assert code == 0, err
+    rep = json.loads(out)
+    assert rep["safe"] is True and rep["slope_deg"] == pytest.approx(4.45, abs=0.01) and rep["footprint_m"] == 12.0
+    assert (tmp_path / "site_hazard.png").stat().st_size > 10000
