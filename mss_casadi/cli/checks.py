@@ -10,8 +10,9 @@ With ``--out DIR`` the Markdown report and the figures go to DIR. Exit status
 from __future__ import annotations
 
 from mss_casadi.analyses.checks import CHECKS, finding_rows, text_lines
-from mss_casadi.cli.common import config_from_args, count, out_dir, print_json, real
+from mss_casadi.cli.common import MAX_CVODES_STATES, config_from_args, count, out_dir, print_json, real
 from mss_casadi.studies import checks as study
+from mss_casadi.studies.checks import MAX_SAMPLES
 
 
 def add_parser(sub) -> None:
@@ -25,16 +26,16 @@ def add_parser(sub) -> None:
     )
     p.add_argument(
         "--samples",
-        **count(10, 2000, "random points per check"),
+        **count(10, 2000, "random points per check", MAX_SAMPLES),
         default=2000,
-        help="random points per check (default 2000)",
+        help=f"random points per check, at most {MAX_SAMPLES:,} (default 2000)",
     )
     p.add_argument("--seed", **count(0, 6), default=6, help="seed of the random points (default 6)")
     p.add_argument("--only", nargs="+", metavar="NAME", help=f"run only these checks, from {list(CHECKS)}")
     p.add_argument("--no-pfts", action="store_true", help="skip the PFTS evaluation along simulated flights")
     p.add_argument(
         "--states",
-        **count(0, 6, "Table 1 states"),
+        **count(0, 6, "Table 1 states", MAX_CVODES_STATES),
         default=6,
         help="Table 1 initial states for the PFTS evaluation (default 6)",
     )

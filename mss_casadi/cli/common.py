@@ -9,14 +9,16 @@ import sys
 from pathlib import Path
 
 from mss_casadi.errors import ConfigError
-from mss_casadi.model.barriers import check_config
-from mss_casadi.model.conditions import NAVIGATION_PRESETS, navigation_preset
+from mss_casadi.model.barriers import check_config, check_thrust_floor
+from mss_casadi.model.conditions import GUIDANCE_RATE_RANGE_HZ, NAVIGATION_PRESETS, navigation_preset
 from mss_casadi.model.config import Config, load_config
 from mss_casadi.model.mapsite import resolve_terrain
 from mss_casadi.outputs import DEFAULT_OUT, jsonable, output_dir
 from mss_casadi.validate import AUTO_TF, final_time
 
 __all__ = [
+    "MAX_STATES",
+    "MAX_CVODES_STATES",
     "add_scenario_args",
     "config_from_args",
     "print_json",
@@ -35,6 +37,16 @@ __all__ = [
 #: Help text of every command's ``--out``.
 OUT_HELP = f"output folder (default {DEFAULT_OUT}/; figures/ holds the committed full run: --out figures)"
 
+
+#: Largest number of initial states of a campaign command (``--n`` of montecarlo, gap, realism, sweep). The states
+#: are drawn lazily and the statistics come from the store by SQL, so the bound is the machine's, measured with
+#: benchmarks/bench_scale.py (docs/performance.md, Scale): the client keeps about 700 bytes per state (0.7 GB at
+#: 10^6) and the store about 350 bytes per run (2.8 GB for 10^6 states x 4 laws x 2 cases), and 8 x 10^6 runs at
+#: the workers' 40 ms each are 89 CPU-hours. 10^5-run campaigns (12,500 states) and the 10^6-run plan stay far inside.
+MAX_STATES = 10**6
+#: Largest number of states flown with CVODES one by one (``checks --states``, ``realism --chatter-states``): a few
+#: seconds each, so about an hour.
+MAX_CVODES_STATES = 1000
 
 #: Attribute of the parsed arguments listing the option values out of range (see :func:`check_options`).
 OPTION_ERRORS = "_option_errors"
@@ -84,8 +96,8 @@ def _checked(kind: str, convert, need: str, ok, example, what: str) -> dict:
     return {"type": parse, "action": InRange}
 
 
-def count(minimum: int, example: int, what: str = "") -> dict:
-    """``add_argument`` keywords of an integer option >= ``minimum``.
+def count(minimum: int, example: int, what: str = "", maximum: int | None = None) -> dict:
+    """``add_argument`` keywords of an integer option >= ``minimum`` (and <= ``maximum`` when given).
 
     Use: ``p.add_argument("--n", **count(1, 300))``. A value out of range is a
     :class:`~mss_casadi.errors.ConfigError` once the arguments are parsed (:func:`check_options`,
@@ -102,14 +114,22 @@ def count(minimum: int, example: int, what: str = "") -> dict:
         Valid value shown in the error message.
     what : str
         What is counted, shown in parentheses in the messages (default: nothing).
+    maximum : int or None
+        Largest allowed value (default None: none); every size a user gives has one (e.g. :data:`MAX_STATES`), so
+        that a mistyped size is refused instead of computing for days or allocating terabytes.
 
     Returns
     -------
     dict
         ``type`` and ``action`` keywords of ``argparse.ArgumentParser.add_argument``.
     """
-    need = {0: "a non-negative integer", 1: "a positive integer"}.get(minimum, f"an integer >= {minimum}")
-    return _checked("an integer", int, need, lambda v: v >= minimum, example, what)
+    if maximum is not None:
+        need = f"an integer in [{minimum}, {maximum}]"
+    else:
+        need = {0: "a non-negative integer", 1: "a positive integer"}.get(minimum, f"an integer >= {minimum}")
+    return _checked(
+        "an integer", int, need, lambda v: v >= minimum and (maximum is None or v <= maximum), example, what
+    )
 
 
 def real(example: float, *, lo: float | None = None, hi: float | None = None, what: str = "") -> dict:
@@ -256,8 +276,10 @@ def _with_map_args(cfg: Config, args: argparse.Namespace) -> Config:
 
 
 def _checked_config(cfg: Config) -> Config:
-    """:func:`~mss_casadi.model.barriers.check_config`, its message prefixed with the map and its envelope if any."""
+    """:func:`~mss_casadi.model.barriers.check_config`, its message prefixed with the map and its envelope if any,
+    after :func:`~mss_casadi.model.barriers.check_thrust_floor`."""
     t = cfg.terrain
+    check_thrust_floor(cfg)  # a user's floor above the weight cannot land (the library's runs may fly it)
     if t.map is None:
         return check_config(cfg)
     try:
@@ -368,7 +390,7 @@ def config_from_args(args: argparse.Namespace, *, seed: bool = True, tf: bool = 
     ConfigError
         For a configuration file or an option that is not valid, naming the value, the allowed range and
         the fix: e.g. an initial position below the ground or inside the terrain, a throttle floor not below
-        ``t_max``, ``barrier.delta`` not above d* (eq. d_crit), a map that cannot be read or a site without
+        ``t_max`` or not below the lander's weight m0 g, ``barrier.delta`` not above d* (eq. d_crit), a map that cannot be read or a site without
         a landing pad.
     """
     cfg = load_config(args.config) if getattr(args, "config", None) else Config()
@@ -413,9 +435,10 @@ def add_flight_args(p: argparse.ArgumentParser) -> None:
     """
     p.add_argument(
         "--guidance-rate",
-        **real(50, lo=0, what="guidance updates per second"),
+        **real(50, what="guidance updates per second"),  # its range: model.conditions.guidance_rate, TOML's too
         metavar="HZ",
-        help="compute the command HZ times a second and hold it between updates ([guidance] rate_hz; "
+        help="compute the command HZ times a second and hold it between updates, HZ in "
+        f"[{GUIDANCE_RATE_RANGE_HZ[0]:g}, {GUIDANCE_RATE_RANGE_HZ[1]:g}] ([guidance] rate_hz; "
         "default: continuous, the paper)",
     )
     p.add_argument(

@@ -19,6 +19,7 @@ from pathlib import Path
 from mss_casadi.analyses.gap import REFERENCE_TERRAIN, auto_markdown, table_markdown
 from mss_casadi.campaign.spec import DEFAULT_DISPERSION, DISPERSIONS
 from mss_casadi.cli.common import (
+    MAX_STATES,
     OUT_HELP,
     add_map_args,
     add_tf_option,
@@ -31,7 +32,7 @@ from mss_casadi.cli.common import (
 )
 from mss_casadi.laws.registry import law_labels
 from mss_casadi.laws.userlaws import resolve_laws
-from mss_casadi.lcvx.common import check_solver
+from mss_casadi.lcvx.common import MAX_NODES, check_solver
 from mss_casadi.model.config import Config
 from mss_casadi.studies import gap
 from mss_casadi.validate import AUTO_TF
@@ -52,7 +53,9 @@ def add_parser(sub) -> None:
     """
     p = sub.add_parser("gap", help="fuel-optimality gap of the laws against the convex reference", description=__doc__)
     p.add_argument(
-        "--n", **count(1, 300, "Monte Carlo states"), help="number of Monte Carlo states (default 300; --quick: 10)"
+        "--n",
+        **count(1, 300, "Monte Carlo states", MAX_STATES),
+        help=f"number of Monte Carlo states, at most {MAX_STATES:,} (default 300; --quick: 10)",
     )
     p.add_argument("--seed", **count(0, 0), default=0, help="campaign seed (default 0)")
     p.add_argument(
@@ -95,7 +98,7 @@ def add_parser(sub) -> None:
     )
     p.add_argument(
         "--nodes",
-        **count(2, 100, "intervals of the reference"),
+        **count(2, 100, "intervals of the reference", MAX_NODES),
         default=100,
         metavar="N",
         help="intervals of the reference (default 100)",

@@ -21,6 +21,7 @@ import sys
 from mss_casadi.cli.common import add_map_args, add_vehicle_args, config_from_args, count, print_json
 from mss_casadi.errors import ConfigError
 from mss_casadi.lcvx.cases import ap07_case
+from mss_casadi.lcvx.common import MAX_NODES
 from mss_casadi.lcvx.formulation import TERRAIN_MODES, LCVXProblem
 from mss_casadi.model.mapsite import map_report, map_rows, map_site
 
@@ -55,7 +56,11 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--glide-slope", type=float, metavar="DEG", help="glide-slope angle from the horizontal [deg]")
     p.add_argument(
-        "--n", **count(2, 100, "intervals"), default=100, metavar="N", help="number of intervals (default 100)"
+        "--n",
+        **count(2, 100, "intervals", MAX_NODES),
+        default=100,
+        metavar="N",
+        help=f"number of intervals, at most {MAX_NODES} (default 100)",
     )
     p.add_argument("--solver", default="CLARABEL", metavar="NAME", help="cvxpy solver (default CLARABEL)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")

@@ -15,6 +15,7 @@ from pathlib import Path
 from mss_casadi.campaign.spec import DEFAULT_DISPERSION, DISPERSIONS, INTEGRATORS, CampaignConfig
 from mss_casadi.campaign.stats import CASE_TEXT, TABLE_NUMBERS, paired_test_line, table_markdown
 from mss_casadi.cli.common import (
+    MAX_STATES,
     OUT_HELP,
     add_flight_args,
     add_tf_option,
@@ -91,7 +92,12 @@ def add_parser(sub) -> None:
     p = sub.add_parser(
         "montecarlo", help="Monte Carlo campaign: Tables 2 and 3, box plots, t-test", description=__doc__
     )
-    p.add_argument("--n", **count(1, 300, "initial states"), default=300, help="number of initial states (default 300)")
+    p.add_argument(
+        "--n",
+        **count(1, 300, "initial states", MAX_STATES),
+        default=300,
+        help=f"number of initial states, at most {MAX_STATES:,} (default 300)",
+    )
     p.add_argument(
         "--seed", **count(0, 0), default=0, help="campaign seed (initial states and thrust errors; default 0)"
     )

@@ -21,7 +21,16 @@ from pathlib import Path
 
 from mss_casadi.analyses.realism import DEFAULT_STORE, QUICK_GRID, RealismGrid
 from mss_casadi.campaign.spec import DISPERSIONS
-from mss_casadi.cli.common import add_map_args, add_tf_option, config_from_args, count, out_dir, print_json
+from mss_casadi.cli.common import (
+    MAX_CVODES_STATES,
+    MAX_STATES,
+    add_map_args,
+    add_tf_option,
+    config_from_args,
+    count,
+    out_dir,
+    print_json,
+)
 from mss_casadi.cli.montecarlo import add_executor_options, add_output_options, split_values
 from mss_casadi.laws.registry import law_labels
 from mss_casadi.studies import realism as study
@@ -52,7 +61,7 @@ def add_parser(sub) -> None:
     )
     p.add_argument(
         "--n",
-        **count(1, 300, "initial states per condition"),
+        **count(1, 300, "initial states per condition", MAX_STATES),
         help=f"initial states per condition (default {d.n}; --quick {QUICK_GRID.n})",
     )
     p.add_argument("--seed", **count(0, 0), help="campaign seed shared by every condition (default 0)")
@@ -69,7 +78,7 @@ def add_parser(sub) -> None:
     p.add_argument("--dispersion", choices=DISPERSIONS, help="reading of Table 1's SD row (default sd)")
     p.add_argument(
         "--chatter-states",
-        **count(0, 5, "states of the chatter measurement"),
+        **count(0, 5, "states of the chatter measurement", MAX_CVODES_STATES),
         help=f"states on which each law's chatter is measured (default {d.chatter_states}; 0: none)",
     )
     p.add_argument("--config", metavar="FILE", help="TOML base configuration (sections as in mss_casadi.model.config)")

@@ -22,7 +22,7 @@ from pathlib import Path
 from mss_casadi.analyses.pareto import SWEEP_LAWS, front_rows, table_markdown
 from mss_casadi.analyses.sweep import DEFAULT_STORE, QUICK_GRID, SweepGrid, gain_names, load_grid
 from mss_casadi.campaign.spec import DISPERSIONS
-from mss_casadi.cli.common import config_from_args, count, out_dir, print_json
+from mss_casadi.cli.common import MAX_STATES, config_from_args, count, out_dir, print_json
 from mss_casadi.cli.montecarlo import add_executor_options, add_output_options, split_values
 from mss_casadi.errors import ConfigError
 from mss_casadi.laws.registry import get_law, law_labels
@@ -74,7 +74,7 @@ def add_parser(sub) -> None:
     p.add_argument("--laws", nargs="+", metavar="LAW", help=f"laws to sweep (default {','.join(SWEEP_LAWS)})")
     p.add_argument(
         "--n",
-        **count(1, 30, "initial states per grid point"),
+        **count(1, 30, "initial states per grid point", MAX_STATES),
         help=f"initial states per grid point (default {d.n}; --quick {QUICK_GRID.n})",
     )
     p.add_argument("--seed", **count(0, 0), help="campaign seed shared by every point (default 0)")

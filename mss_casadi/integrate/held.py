@@ -16,7 +16,6 @@ with neither is a ConfigError. Navigation errors need a rate (:func:`mss_casadi.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,7 +24,7 @@ from mss_casadi.errors import ConfigError
 from mss_casadi.integrate.closedloop import runtime_arguments, sampled
 from mss_casadi.laws.registry import controller_command, get_law, guidance_function, make_controller
 from mss_casadi.laws.runparams import RuntimeModel
-from mss_casadi.model.conditions import check_navigation, guidance_period, navigation_draws
+from mss_casadi.model.conditions import check_navigation, guidance_period, guidance_rate, navigation_draws
 from mss_casadi.model.config import Config
 from mss_casadi.model.plant import STATE
 
@@ -245,9 +244,7 @@ def flight_rate(law: str, cfg: Config, controller=None) -> float | None:
             f"set [guidance] rate_hz > 0 Hz, whose period divides simulation.output_dt (e.g. 10), or --guidance-rate "
             f"10, or give the controller a rate_hz attribute"
         )
-    if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not math.isfinite(rate) or rate <= 0:
-        raise ConfigError(f"controller law {law!r}: its rate_hz = {rate!r} must be a positive number [Hz]; e.g. 10")
-    return float(rate)
+    return guidance_rate(f"controller law {law!r}'s rate_hz", rate, "", optional=False)
 
 
 def check_flight(law: str, cfg: Config) -> None:

@@ -7,7 +7,8 @@ flight in one call, sampled guidance one call per guidance segment. The first
 touchdown (r_z = ``simulation.touchdown_altitude``) and the terrain clearance
 are found between the output samples, on a 5 ms event grid
 (:mod:`mss_casadi.integrate.events`); the touchdown is located to 1e-9 s by
-:func:`~mss_casadi.integrate.events.locate_touchdown`, each iterate an integrator call."""
+:func:`~mss_casadi.integrate.events.locate_touchdown`, each iterate an integrator call. One Ctrl-C stops a
+flight at once, even inside one long CVODES call (:mod:`mss_casadi.integrate.interrupt`)."""
 
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from mss_casadi.integrate.closedloop import initial_state
 from mss_casadi.integrate.cvodes import _event_substeps, _integrator, _loop_flight, _one_call_flight
 from mss_casadi.integrate.events import EVENT_DT, path_minima
 from mss_casadi.integrate.held import flight_guide, hold_grid, with_controller_stats
+from mss_casadi.integrate.interrupt import interruptible
 from mss_casadi.integrate.results import (
     SimulationResult,
     interval_layout,
@@ -44,7 +46,9 @@ def simulate(law: str, cfg: Config | None = None) -> SimulationResult:
     extra steps); the touchdown and the terrain clearance are taken over the path between those points
     (:mod:`mss_casadi.integrate.events`), the trajectory keeps the output grid. Same configuration (seed included), same
     result, bit for bit. Continuous guidance is integrated in one call per run (every thrust-error interval's
-    CVODES call chained in CasADi), sampled guidance one call per guidance segment.
+    CVODES call chained in CasADi), sampled guidance one call per guidance segment. Called from the main thread,
+    the flight runs in a helper thread so that one Ctrl-C raises ``KeyboardInterrupt`` here within about 0.1 s,
+    even inside one CVODES call (:func:`mss_casadi.integrate.interrupt.interruptible`).
 
     Parameters
     ----------
@@ -69,7 +73,7 @@ def simulate(law: str, cfg: Config | None = None) -> SimulationResult:
     >>> simulate("mss-otalg", Config().with_(scenario={"perturbation": True})).summary.status
     'landed'
     """
-    return _simulate(law, cfg, one_call=True)
+    return interruptible(_simulate, law, cfg, one_call=True)  # one Ctrl-C stops even one long CVODES call
 
 
 def _simulate(law: str, cfg: Config | None, one_call: bool) -> SimulationResult:

@@ -8,8 +8,8 @@
 * The exact zero-order-hold update (written once, :func:`zoh_constraints`) and
   the quadratic Bezier control points of the position over an interval
   (:func:`control_points`).
-* Input checks through :mod:`mss_casadi.validate`, the cvxpy solver checks
-  and the cvxpy statuses that count as solved.
+* Input checks through :mod:`mss_casadi.validate` (the number of intervals, :func:`node_count`), the cvxpy
+  solver checks and the cvxpy statuses that count as solved.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import numpy as np
 
 from mss_casadi.errors import ConfigError
 from mss_casadi.model.plant import STATE
-from mss_casadi.validate import vector
+from mss_casadi.validate import integer, vector
 
 __all__ = [
     "LENGTH_SCALE",
@@ -29,7 +29,9 @@ __all__ = [
     "VEL_SCALE",
     "ACC_SCALE",
     "LCVX_STATE_SIZE",
+    "MAX_NODES",
     "SOLVED",
+    "node_count",
     "lcvx_state",
     "array",
     "check_solver",
@@ -37,6 +39,40 @@ __all__ = [
     "zoh_constraints",
     "control_points",
 ]
+
+#: Largest number of intervals N of a convex problem (``lcvx --n``, ``gap --nodes``, ``n_nodes``). Measured with
+#: ``mss-casadi lcvx --n N`` (CLARABEL, one core): N = 100 in 1.8 s and 0.15 GB peak, 1,000 in 3.9 s and 0.9 GB,
+#: 3,000 in 15 s and 6.9 GB (the memory grows about as N^1.9), 10^8 ended in a traceback after 42 s. At N = 1,000
+#: a 100 s flight has 0.1 s intervals, the simulations' output sample: finer shows the comparisons nothing new.
+MAX_NODES = 1000
+
+
+def node_count(name: str, value: Any) -> int:
+    """``value`` as a number of intervals N, an integer in [2, :data:`MAX_NODES`].
+
+    Parameters
+    ----------
+    name : str
+        Its name in the message, e.g. ``"n_nodes"``.
+    value : Any
+        The number.
+
+    Returns
+    -------
+    int
+        N.
+
+    Raises
+    ------
+    ConfigError
+        If ``value`` is not an integer in the range (the message names the value, the range and an example).
+    """
+    fix = f"must be an integer in [2, {MAX_NODES}] (memory grows as about N^1.9); e.g. 100"
+    n = integer(name, value, 2, fix)
+    if n > MAX_NODES:
+        raise ConfigError(f"{name} = {n} {fix}")
+    return n
+
 
 #: Length unit of the scaled problem [m].
 LENGTH_SCALE = 1000.0

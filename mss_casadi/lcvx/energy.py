@@ -21,12 +21,13 @@ from mss_casadi.lcvx.common import (
     array,
     check_solver,
     default_solver_options,
+    node_count,
     zoh_constraints,
 )
 from mss_casadi.lcvx.result import EnergyOptimalResult
 from mss_casadi.model.config import Planet
 from mss_casadi.status import INFEASIBLE, OPTIMAL, SOLVER_ERROR
-from mss_casadi.validate import integer, positive
+from mss_casadi.validate import positive
 
 __all__ = ["energy_optimal"]
 
@@ -57,7 +58,7 @@ def energy_optimal(
     planet : Planet, optional
         Gravity; default ``Planet()``.
     n_nodes : int
-        Number of intervals N (>= 2); default 100.
+        Number of intervals N, in [2, :data:`~mss_casadi.lcvx.common.MAX_NODES`] (1000); default 100.
     a_max : float, optional
         Bound on the thrust acceleration ||a_k|| [m/s^2]; default ``None`` (unconstrained).
     solver : str
@@ -78,7 +79,7 @@ def energy_optimal(
     r0 = array("r0", r0, 3)
     v0 = array("v0", v0, 3)
     tf = positive("tf", tf)
-    n = integer("n_nodes", n_nodes, 2, "must be an integer >= 2; e.g. 100")
+    n = node_count("n_nodes", n_nodes)
     solver = check_solver(solver)
     dt = tf / n / TIME_SCALE
     r = cp.Variable((n + 1, 3))

@@ -28,6 +28,7 @@ from mss_casadi.lcvx.common import (
     array,
     check_solver,
     default_solver_options,
+    node_count,
     zoh_constraints,
 )
 from mss_casadi.lcvx.result import LCVXResult
@@ -89,7 +90,7 @@ class LCVXProblem:
     vehicle, planet : Vehicle, Planet
         Isp, T_max, m0 and the optional dry mass; gravity g and g_e.
     n_nodes : int
-        Number of intervals N (N + 1 nodes).
+        Number of intervals N (N + 1 nodes), in [2, :data:`~mss_casadi.lcvx.common.MAX_NODES`] (1000).
     rho1, rho2 : float
         Thrust bounds [N] (AP07 (5)); defaults ``vehicle.thrust_min_n`` and ``vehicle.t_max``.
     pointing_deg : float, optional
@@ -151,7 +152,7 @@ class LCVXProblem:
         self.planet = planet if planet is not None else Planet()
         if not isinstance(self.vehicle, Vehicle) or not isinstance(self.planet, Planet):
             raise ConfigError("vehicle and planet must be mss_casadi.model.config.Vehicle and Planet instances")
-        self.n = integer("n_nodes", n_nodes, 2, "must be an integer >= 2; e.g. 100")
+        self.n = node_count("n_nodes", n_nodes)
         self.rho1, self.rho2 = _thrust_bounds(self.vehicle, rho1, rho2)
         self.pointing_deg = _optional(
             "pointing_deg", self.vehicle.pointing_max_deg if pointing_deg is None else pointing_deg, _pointing

@@ -37,6 +37,7 @@ __all__ = [
     "vertical_margin",
     "check_initial_state",
     "check_config",
+    "check_thrust_floor",
 ]
 
 
@@ -347,6 +348,42 @@ def check_config(cfg: Config) -> Config:
                 f"give a larger margin or omit it for 1.2 d*"
             )
     check_initial_state(cfg)
+    return cfg
+
+
+def check_thrust_floor(cfg: Config) -> Config:
+    """Refuse a throttle floor at or above the lander's weight at ignition, m0 g; returns ``cfg``.
+
+    The engine can then never thrust less than the lander weighs (its weight only falls as fuel burns), so no law
+    can bring it down to rest: such a flight times out, or, without a pointing cone, keeps CVODES busy for minutes in
+    one call (``--thrust-min 30999`` took over 10 minutes). Every command checks a user's configuration with it
+    (:func:`mss_casadi.cli.common.config_from_args`, after :func:`check_config`). :func:`check_config`, the check
+    of every run, does not: the realism study flies the issue's 0.3 T_max = 9,300 N floor on purpose, to show that
+    every run times out (:mod:`mss_casadi.analyses.realism`).
+
+    Parameters
+    ----------
+    cfg : Config
+        Configuration whose ``vehicle.thrust_min_n``, ``vehicle.m0`` and ``planet.g`` are checked.
+
+    Returns
+    -------
+    Config
+        ``cfg`` unchanged.
+
+    Raises
+    ------
+    ConfigError
+        If ``vehicle.thrust_min_n`` >= ``vehicle.m0 * planet.g``, naming the floor, the weight and the fix.
+    """
+    v, g = cfg.vehicle, cfg.planet.g
+    weight = v.m0 * g
+    if v.thrust_min_n >= weight:
+        raise ConfigError(
+            f"vehicle.thrust_min_n = {v.thrust_min_n:g} N is not below the lander's weight, at most m0 g = "
+            f"{v.m0:g} kg x {g:g} m/s^2 = {weight:.1f} N (at ignition; less as fuel burns), so no law can bring it "
+            f"down to rest; give a floor in [0, {weight:.1f}) N (--thrust-min or [vehicle] thrust_min_n), e.g. 0"
+        )
     return cfg
 
 

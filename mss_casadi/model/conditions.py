@@ -32,10 +32,12 @@ import numpy as np
 
 from mss_casadi.errors import ConfigError
 from mss_casadi.model.sections import Section
-from mss_casadi.validate import integer, nonneg, positive
+from mss_casadi.validate import integer, nonneg, number, positive
 
 __all__ = [
     "GuidanceRate",
+    "GUIDANCE_RATE_RANGE_HZ",
+    "guidance_rate",
     "Navigation",
     "NAVIGATION_PRESETS",
     "NAVIGATION_STREAM",
@@ -67,24 +69,66 @@ NAVIGATION_PRESETS: dict[str, dict[str, float]] = {
 }
 
 
+#: Allowed guidance rates [Hz], both ends included: a flight computer's. The slow end is the Apollo lunar module's
+#: 2 s landing-guidance cycle (0.5 Hz); the fast end, 100 Hz (a 10 ms cycle), is the fastest rate whose period divides
+#: the default output sample of 0.1 s ten times. Beyond it the flight only gets slower: CVODES restarts at every update
+#: and the held command approaches continuous guidance (50 Hz already moves MSS-OTALG's fuel by 0.07 kg); 10^9 Hz would
+#: allocate terabytes. Below 0.5 Hz the first command is held for seconds on a 100 s descent (0.001 Hz: all flight).
+GUIDANCE_RATE_RANGE_HZ = (0.5, 100.0)
+
+
+def guidance_rate(name: str, value: object, flag: str = "--guidance-rate", *, optional: bool = True) -> float:
+    """``value`` as a guidance rate [Hz], checked to lie in :data:`GUIDANCE_RATE_RANGE_HZ`.
+
+    The one check of every guidance rate: ``[guidance] rate_hz`` (and so ``--guidance-rate``), a controller law's
+    own ``rate_hz`` and ``[lcvx_mpc] rate_hz``.
+
+    Parameters
+    ----------
+    name : str
+        The rate's name in the message, e.g. ``"guidance.rate_hz"``.
+    value : object
+        The rate [Hz].
+    flag : str, optional
+        How the user sets it besides ``name``, named in the fix (default ``"--guidance-rate"``; "" for none).
+    optional : bool, optional
+        The rate may be left out (continuous guidance), said in the fix (default True).
+
+    Returns
+    -------
+    float
+        The rate [Hz].
+
+    Raises
+    ------
+    ConfigError
+        If ``value`` is not a number in the range, naming the value, the range and a fix.
+    """
+    lo, hi = GUIDANCE_RATE_RANGE_HZ
+    rate = number(name, value)
+    if not lo <= rate <= hi:  # NaN too
+        also = f" ({flag} {rate:g})" if flag else ""
+        raise ConfigError(
+            f"{name} = {rate:g} Hz{also} is outside [{lo:g}, {hi:g}] Hz, a flight computer's guidance rates; "
+            f"give a rate in that range, e.g. 50" + (", or omit it for continuous guidance" if optional else "")
+        )
+    return rate
+
+
 @dataclass(frozen=True)
 class GuidanceRate(Section):
     """The rate of the guidance command (``[guidance]``); not set: continuous guidance (the paper)."""
 
     rate_hz: float | None = None
-    """Guidance updates per second [Hz], > 0; the command is held between updates (zero-order hold).
-    Its period must divide ``simulation.output_dt`` or be a multiple of ``scenario.thrust_error_interval``."""
+    """Guidance updates per second [Hz], in :data:`GUIDANCE_RATE_RANGE_HZ` ([0.5, 100] Hz); the command is held
+    between updates (zero-order hold). Its period must divide ``simulation.output_dt`` or be a multiple of
+    ``scenario.thrust_error_interval``."""
 
     _section = "guidance"
 
     def __post_init__(self) -> None:
         if self.rate_hz is not None:
-            rate = positive("guidance.rate_hz", self.rate_hz)
-            if not math.isfinite(rate):
-                raise ConfigError(
-                    f"guidance.rate_hz = {rate} must be a finite rate [Hz]; e.g. 50, or omit it (continuous)"
-                )
-            object.__setattr__(self, "rate_hz", rate)
+            object.__setattr__(self, "rate_hz", guidance_rate("guidance.rate_hz", self.rate_hz))
 
 
 @dataclass(frozen=True)
@@ -268,7 +312,8 @@ class LCVXMPCOptions(Section):
     replan_s: float = 1.0
     """Re-plan period [s], > 0: the fixed-final-time problem is re-solved from the seen state this often."""
     rate_hz: float = 10.0
-    """The controller's guidance rate [Hz] (its ``rate_hz``; ``[guidance] rate_hz`` wins when set): the
+    """The controller's guidance rate [Hz], in :data:`GUIDANCE_RATE_RANGE_HZ` (its ``rate_hz``; ``[guidance] rate_hz``
+    wins when set): the
     command is the planned thrust acceleration of the interval holding the time of the call."""
     n_nodes: int = 30
     """Intervals N of every plan, in [4, 400]; the horizon shrinks with N fixed, so dt = t_go / N."""
@@ -291,8 +336,9 @@ class LCVXMPCOptions(Section):
     _section = "lcvx_mpc"
 
     def __post_init__(self) -> None:
-        for name in ("replan_s", "rate_hz", "terminal_s", "tolerance"):
+        for name in ("replan_s", "terminal_s", "tolerance"):
             object.__setattr__(self, name, positive(f"lcvx_mpc.{name}", getattr(self, name)))
+        object.__setattr__(self, "rate_hz", guidance_rate("lcvx_mpc.rate_hz", self.rate_hz, "", optional=False))
         for name in ("touchdown_speed_mps", "touchdown_lead_s"):
             object.__setattr__(self, name, nonneg(f"lcvx_mpc.{name}", getattr(self, name)))
         if self.tolerance > 1e-3:

@@ -13,10 +13,15 @@ from pathlib import Path
 
 from mss_casadi import validate
 from mss_casadi.analyses.checks import CheckResult, PFTSEvaluation, evaluate_pfts, markdown_report, run_checks
+from mss_casadi.errors import ConfigError
 from mss_casadi.model.config import Config
 from mss_casadi.outputs import output_dir
 
-__all__ = ["ChecksStudy", "run", "write", "report"]
+__all__ = ["ChecksStudy", "MAX_SAMPLES", "run", "write", "report"]
+
+#: Largest number of random points per check. Measured (``mss-casadi checks --no-pfts``, one core): 2,000 points
+#: in 2.3 s and 0.17 GB peak, 10^5 in 13 s and 0.20 GB, 10^6 in 120 s and 0.77 GB; 10^12 asked for 7.28 TiB.
+MAX_SAMPLES = 10**6
 
 
 @dataclass
@@ -66,7 +71,7 @@ def run(
     cfg : Config or None, optional
         Base configuration; None for ``Config()``, the paper's model.
     samples : int, optional
-        Random points each check is evaluated on, at least 10 (default 2000).
+        Random points each check is evaluated on, in [10, :data:`MAX_SAMPLES`] (default 2000).
     seed : int, optional
         Seed of the random points (default 6).
     names : list of str or None, optional
@@ -94,7 +99,10 @@ def run(
         or ``p1`` or ``theta`` is out of range.
     """
     cfg = cfg or Config()
-    samples = validate.integer("samples", samples, 10, "must be an integer >= 10; e.g. 2000")
+    fix = f"must be an integer in [10, {MAX_SAMPLES}]; e.g. 2000"
+    samples = validate.integer("samples", samples, 10, fix)
+    if samples > MAX_SAMPLES:
+        raise ConfigError(f"samples = {samples} {fix}")
     n_states = validate.integer("n_states", n_states, 0, "must be a non-negative integer; e.g. 6")
     pfts = validate.flag("pfts", pfts)
     progress = validate.flag("progress", progress)

@@ -135,6 +135,27 @@ CASES = [
     ("reproduce-seed-negative", ["reproduce", "--seed", "-1"], "--seed -1", "e.g. --seed 0"),
     ("reproduce-out-is-a-file", ["reproduce", "--out", "a_file"], "'a_file'", "choose another --out"),
     ("reproduce-config-binary", ["reproduce", "--config", "binary.toml"], "'binary.toml'", "give a TOML text file"),
+    # --- issue 26, inputs that run away: guidance rates, sizes, a thrust floor above the weight
+    ("simulate-guidance-rate-huge", ["simulate", "--guidance-rate", "1e9"], "1e+09 Hz", "give a rate in that range"),
+    ("simulate-guidance-rate-fast", ["simulate", "--guidance-rate", "1000"], "1000 Hz", "[0.5, 100] Hz"),
+    ("simulate-guidance-rate-slow", ["simulate", "--guidance-rate", "0.001"], "0.001 Hz", "[0.5, 100] Hz"),
+    ("montecarlo-guidance-rate", ["montecarlo", *SMALL, "--guidance-rate", "1e7"], "1e+07 Hz", "e.g. 50"),
+    ("realism-guidance-rate", ["realism", *SMALL, "--guidance-rate", "1e9"], "1e+09 Hz", "e.g. 50"),
+    ("montecarlo-config-guidance-rate", ["montecarlo", *SMALL, "--config", "rate.toml"], "1000 Hz", "e.g. 50"),
+    ("montecarlo-n-huge", ["montecarlo", "--n", "1000000000000"], "--n 1000000000000", "[1, 1000000]"),
+    ("gap-n-huge", ["gap", "--n", "1000000000000"], "--n 1000000000000", "[1, 1000000]"),
+    ("realism-n-huge", ["realism", "--n", "1000000000000"], "--n 1000000000000", "[1, 1000000]"),
+    ("sweep-n-huge", ["sweep", "--n", "1000000000000"], "--n 1000000000000", "[1, 1000000]"),
+    ("sweep-n-exponent", ["sweep", "--n", "1e12"], "'1e12'", "give an integer in [1, 1000000]"),
+    ("lcvx-n-huge", ["lcvx", "--n", "100000000"], "--n 100000000", "[2, 1000]"),
+    ("gap-nodes-huge", ["gap", "--nodes", "100000000"], "--nodes 100000000", "[2, 1000]"),
+    ("checks-samples-huge", ["checks", "--samples", "1000000000000"], "--samples 1000000000000", "[10, 1000000]"),
+    ("checks-states-huge", ["checks", "--states", "1000000"], "--states 1000000", "[0, 1000]"),
+    ("realism-chatter-states-huge", ["realism", "--chatter-states", "1000000"], "1000000", "[0, 1000]"),
+    ("simulate-thrust-min-above-weight", ["simulate", "--thrust-min", "30999"], "thrust_min_n = 30999", "[0, 7070.2)"),
+    ("simulate-thrust-min-20000", ["simulate", "--thrust-min", "20000"], "thrust_min_n = 20000", "--thrust-min"),
+    ("simulate-thrust-min-9300", ["simulate", "--thrust-min", "9300"], "m0 g = 1905 kg x 3.7114", "[0, 7070.2)"),
+    ("montecarlo-config-thrust-min", ["montecarlo", *SMALL, "--config", "floor.toml"], "29000", "[0, 7070.2)"),
 ]
 
 #: Cases run again as real processes: a parser error, a value, a file, a store and a TOML error.
@@ -146,6 +167,7 @@ SUBPROCESS_CASES = [
     "simulate-config-unknown-key",
     "lcvx-tf-text",
     "montecarlo-config-delta",
+    "simulate-thrust-min-above-weight",
 ]
 
 
@@ -161,6 +183,8 @@ def scratch(tmp_path, monkeypatch):
     (tmp_path / "broken.toml").write_text("[scenario\nseed = 1\n")
     (tmp_path / "delta.toml").write_text("[barrier]\ndelta = 0.001\n")  # not above d* (eq. d_crit)
     (tmp_path / "low.toml").write_text("[scenario]\nr0 = [0.0, 0.0, 0.0]\n")  # at the touchdown altitude
+    (tmp_path / "rate.toml").write_text("[guidance]\nrate_hz = 1000\n")  # outside [0.5, 100] Hz
+    (tmp_path / "floor.toml").write_text("[vehicle]\nthrust_min_n = 29000\n")  # above m0 g = 7070 N
     (tmp_path / "random.bin").write_bytes(bytes(range(256)) * 3)
     (tmp_path / "empty.sqlite").write_bytes(b"")
     (tmp_path / "a_file").write_text("not a folder\n")
