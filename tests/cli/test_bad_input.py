@@ -53,7 +53,7 @@ CASES = [
     ("compare-osg-eps", ["compare", "--osg-eps", "0"], "aug_osg.eps = 0", "give a positive value"),
     ("compare-out-is-a-file", ["compare", "--out", "a_file"], "'a_file'", "choose another --out"),
     # --- montecarlo: counts, names, files, stores
-    ("montecarlo-n-zero", ["montecarlo", "--n", "0"], "--n 0 must be a positive integer", "e.g. --n 300"),
+    ("montecarlo-n-zero", ["montecarlo", "--n", "0"], "--n 0 must be an integer in [1, 1000000]", "e.g. --n 300"),
     ("montecarlo-n-negative", ["montecarlo", "--n", "-3"], "--n -3", "e.g. --n 300"),
     ("montecarlo-workers-negative", ["montecarlo", "--workers", "-1"], "--workers -1", "0 runs in this process"),
     (
@@ -106,7 +106,7 @@ CASES = [
     # --- lcvx
     ("lcvx-tf-zero", ["lcvx", "--tf", "0"], "'0'", "--tf free"),
     ("lcvx-tf-text", ["lcvx", "--tf", "soon"], "'soon'", "--tf free"),
-    ("lcvx-n-one", ["lcvx", "--n", "1"], "--n 1 must be an integer >= 2", "e.g. --n 100"),
+    ("lcvx-n-one", ["lcvx", "--n", "1"], "--n 1 must be an integer in [2, 1000]", "e.g. --n 100"),
     ("lcvx-solver", ["lcvx", "--solver", "NOPE"], "'NOPE'", "choose one of"),
     ("lcvx-glide-slope", ["lcvx", "--glide-slope", "95"], "glide_slope_deg = 95.0", "e.g. 4"),
     ("lcvx-terrain", ["lcvx", "--terrain", "rough"], "'rough'", "choose from"),
@@ -169,6 +169,35 @@ CASES = [
     ("reproduce-seed-negative", ["reproduce", "--seed", "-1"], "--seed -1", "e.g. --seed 0"),
     ("reproduce-out-is-a-file", ["reproduce", "--out", "a_file"], "'a_file'", "choose another --out"),
     ("reproduce-config-binary", ["reproduce", "--config", "binary.toml"], "'binary.toml'", "give a TOML text file"),
+    # --- issue 26, inputs that run away: guidance rates, sizes, a thrust floor above the weight
+    ("simulate-guidance-rate-huge", ["simulate", "--guidance-rate", "1e9"], "1e+09 Hz", "give a rate in that range"),
+    ("simulate-guidance-rate-fast", ["simulate", "--guidance-rate", "1000"], "1000 Hz", "[0.5, 100] Hz"),
+    ("simulate-guidance-rate-slow", ["simulate", "--guidance-rate", "0.001"], "0.001 Hz", "[0.5, 100] Hz"),
+    ("montecarlo-guidance-rate", ["montecarlo", *SMALL, "--guidance-rate", "1e7"], "1e+07 Hz", "e.g. 50"),
+    ("realism-config-guidance-rate", ["realism", *SMALL, "--config", "rate.toml"], "1000 Hz", "e.g. 50"),
+    ("montecarlo-config-guidance-rate", ["montecarlo", *SMALL, "--config", "rate.toml"], "1000 Hz", "e.g. 50"),
+    ("montecarlo-n-huge", ["montecarlo", "--n", "1000000000000"], "--n 1000000000000", "[1, 1000000]"),
+    ("gap-n-huge", ["gap", "--n", "1000000000000"], "--n 1000000000000", "[1, 1000000]"),
+    ("realism-n-huge", ["realism", "--n", "1000000000000"], "--n 1000000000000", "[1, 1000000]"),
+    ("sweep-n-huge", ["sweep", "--n", "1000000000000"], "--n 1000000000000", "[1, 1000000]"),
+    ("sweep-n-exponent", ["sweep", "--n", "1e12"], "'1e12'", "give an integer in [1, 1000000]"),
+    ("lcvx-n-huge", ["lcvx", "--n", "100000000"], "--n 100000000", "[2, 1000]"),
+    ("gap-nodes-huge", ["gap", "--nodes", "100000000"], "--nodes 100000000", "[2, 1000]"),
+    ("checks-samples-huge", ["checks", "--samples", "1000000000000"], "--samples 1000000000000", "[10, 1000000]"),
+    ("checks-states-huge", ["checks", "--states", "1000000"], "--states 1000000", "[0, 1000]"),
+    ("realism-chatter-states-huge", ["realism", "--chatter-states", "1000000"], "1000000", "[0, 1000]"),
+    ("simulate-thrust-min-above-weight", ["simulate", "--thrust-min", "30999"], "thrust_min_n = 30999", "[0, 7070.2)"),
+    ("simulate-thrust-min-20000", ["simulate", "--thrust-min", "20000"], "thrust_min_n = 20000", "--thrust-min"),
+    ("simulate-thrust-min-9300", ["simulate", "--thrust-min", "9300"], "m0 g = 1905 kg x 3.7114", "[0, 7070.2)"),
+    ("montecarlo-config-thrust-min", ["montecarlo", *SMALL, "--config", "floor.toml"], "29000", "[0, 7070.2)"),
+    # --- the t_f rules and the site check (issue 23's commands)
+    ("gap-tf-quartic", ["gap", "--tf", "quartic", *GAP_SMALL], "not quartic", "--tf auto"),
+    ("site-no-map", ["site", "--no-figures"], "terrain.map is not set", "--terrain"),
+    ("site-map-missing", ["site", "--terrain", "nonexist.tif"], "nonexist.tif", "give the path of an existing"),
+    ("site-off-map", ["site", "--terrain", "synthetic:0", "--site", "1e6", "0"], "(1000000.0, 0.0)", "choose a site"),
+    ("site-radius-negative", ["site", "--terrain", "synthetic:0", "--radius", "-5"], "--radius -5.0", "(0, 100000)"),
+    ("site-slope-max-95", ["site", "--terrain", "synthetic:0", "--slope-max", "95"], "--slope-max 95.0", "(0, 90)"),
+    ("site-lander-zero", ["site", "--terrain", "synthetic:0", "--lander-diameter", "0"], "0.0", "(0, 1000)"),
 ]
 
 #: Cases run again as real processes: a parser error, a value, a file, a store and a TOML error.
@@ -180,6 +209,7 @@ SUBPROCESS_CASES = [
     "simulate-config-unknown-key",
     "lcvx-tf-text",
     "montecarlo-config-delta",
+    "simulate-thrust-min-above-weight",
 ]
 
 
@@ -195,6 +225,8 @@ def scratch(tmp_path, monkeypatch):
     (tmp_path / "broken.toml").write_text("[scenario\nseed = 1\n")
     (tmp_path / "delta.toml").write_text("[barrier]\ndelta = 0.001\n")  # not above d* (eq. d_crit)
     (tmp_path / "low.toml").write_text("[scenario]\nr0 = [0.0, 0.0, 0.0]\n")  # at the touchdown altitude
+    (tmp_path / "rate.toml").write_text("[guidance]\nrate_hz = 1000\n")  # outside [0.5, 100] Hz
+    (tmp_path / "floor.toml").write_text("[vehicle]\nthrust_min_n = 29000\n")  # above m0 g = 7070 N
     (tmp_path / "random.bin").write_bytes(bytes(range(256)) * 3)
     (tmp_path / "empty.sqlite").write_bytes(b"")
     (tmp_path / "a_file").write_text("not a folder\n")

@@ -139,7 +139,7 @@ def test_parser_errors_are_one_line(capsys):
         assert capsys.readouterr().err.splitlines() == [line]
     assert main(["montecarlo", "--n", "0"]) == 2
     assert capsys.readouterr().err.splitlines() == [
-        "mss-casadi montecarlo: error: --n 0 must be a positive integer (initial states); e.g. --n 300"
+        "mss-casadi montecarlo: error: --n 0 must be an integer in [1, 1000000] (initial states); e.g. --n 300"
     ]
 
 

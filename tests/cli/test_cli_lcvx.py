@@ -123,7 +123,7 @@ def test_solver_error_above_the_minimum_stays_a_solver_error():
     [
         (["lcvx", "--tf", "-3"], "positive final time"),
         (["lcvx", "--tf", "soon"], "'free'"),
-        (["lcvx", "--n", "0"], "--n 0 must be an integer >= 2"),
+        (["lcvx", "--n", "0"], "--n 0 must be an integer in [2, 1000]"),
         (["lcvx", "--solver", "NOPE"], "installed cvxpy solver"),
         (["lcvx", "--case", "ap07", "--m0", "1000"], "dry mass"),
         (["lcvx", "--m0", "-5"], "m0"),
