@@ -31,6 +31,7 @@ COMMANDS = (
     "checks",
     "sweep",
     "realism",
+    "terrain",
     "reproduce",
     "site",
 )

@@ -9,6 +9,7 @@ CSV) and the box plots to ``--out``.
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -79,6 +80,49 @@ def add_output_options(p, *, json_help: str) -> None:
     p.add_argument("--no-figures", action="store_true", help="write the tables but not the figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help=json_help)
+
+
+def run_grid_study(args, study_module, grid, default_store: Path, print_text) -> int:
+    """Run (or resume) a study of a grid of campaigns in one store (realism, terrain), write it, print it or JSON.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed arguments: the base configuration's options, ``--laws``, ``--store``, ``--out``, the
+        executor's and the output options.
+    study_module : module
+        The study (:mod:`mss_casadi.studies`): its ``run``, ``write`` and the result's ``to_dict``.
+    grid : object
+        The study's grid (``grid=`` of its ``run``).
+    default_store : pathlib.Path
+        The store unless ``--store`` names one.
+    print_text : callable
+        ``print_text(result, store, files)``: the text output.
+
+    Returns
+    -------
+    int
+        The exit status: 0, or 1 when no record has a mean fuel (no run landed safely).
+    """
+    base = config_from_args(args, seed=False)  # first: its [laws] table; --seed is the campaign's
+    store = Path(args.store) if args.store else default_store
+    out = out_dir(args.out, args.command)
+    result = study_module.run(
+        base,
+        grid=grid,
+        laws=split_values(args.laws),
+        store=store,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=not args.no_progress,
+    )
+    files = study_module.write(result, out, figures=not args.no_figures)
+    if args.json:
+        print_json(result.to_dict())
+        return 0
+    print_text(result, store, files)
+    sys.stdout.flush()
+    return 0 if not all(math.isnan(r["mean_fuel_kg"]) for r in result.statistics) else 1
 
 
 def add_parser(sub) -> None:

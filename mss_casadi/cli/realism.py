@@ -15,8 +15,6 @@ terrain hits and the runs that did not land safely, and each law's chatter.
 
 from __future__ import annotations
 
-import math
-import sys
 from pathlib import Path
 
 from mss_casadi.analyses.realism import DEFAULT_STORE, QUICK_GRID, RealismGrid
@@ -26,12 +24,9 @@ from mss_casadi.cli.common import (
     MAX_STATES,
     add_map_args,
     add_tf_option,
-    config_from_args,
     count,
-    out_dir,
-    print_json,
 )
-from mss_casadi.cli.montecarlo import add_executor_options, add_output_options, split_values
+from mss_casadi.cli.montecarlo import add_executor_options, add_output_options, run_grid_study, split_values
 from mss_casadi.laws.registry import law_labels
 from mss_casadi.studies import realism as study
 
@@ -148,24 +143,4 @@ def run(args) -> int:
     int
         The exit status: 0, or 1 when no condition and law has a mean fuel (no run landed safely).
     """
-    base = config_from_args(args, seed=False)  # first: its [laws] table; --seed is the campaign's
-    grid = grid_from_args(args)
-    store = Path(args.store) if args.store else DEFAULT_STORE
-    out = out_dir(args.out, args.command)
-    laws = split_values(args.laws)
-    result = study.run(
-        base,
-        grid=grid,
-        laws=laws,
-        store=store,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        progress=not args.no_progress,
-    )
-    files = study.write(result, out, figures=not args.no_figures)
-    if args.json:
-        print_json(result.to_dict())
-        return 0
-    _print_text(result, store, files)
-    sys.stdout.flush()
-    return 0 if not all(math.isnan(r["mean_fuel_kg"]) for r in result.statistics) else 1
+    return run_grid_study(args, study, grid_from_args(args), DEFAULT_STORE, _print_text)

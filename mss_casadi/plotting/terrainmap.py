@@ -19,7 +19,7 @@ from mss_casadi.model.envelope import radial_profile
 from mss_casadi.model.mapsite import MapSite
 from mss_casadi.plotting.common import plt, save_figure, terrain_outline
 
-__all__ = ["map_flight_figure", "plot_map_flight"]
+__all__ = ["map_flight_figure", "plot_map_flight", "hillshade", "CMAP"]
 
 #: Largest number of grid points per side of the 3-D surface (the map is subsampled to it, for speed).
 SURFACE_POINTS = 150
@@ -109,8 +109,12 @@ def _profile_panel(ax, site: MapSite, result) -> None:
     ax.legend(fontsize=8, loc="upper right")
 
 
-def _shade(ax, site: MapSite, half_width: float, norm: Normalize, contours: int) -> tuple[float, ...]:
-    """Hillshade of the square of ``half_width`` around the site on ``ax``, with ``contours`` contour levels."""
+def hillshade(ax, site: MapSite, half_width: float, norm: Normalize, contours: int) -> tuple[float, ...]:
+    """Hillshade of the square of ``half_width`` around the site on ``ax``, with ``contours`` contour levels.
+
+    Heights are in the site's frame (the map minus the site's height), coloured by :data:`CMAP` through ``norm``;
+    returns the image's extent ``(x0, x1, y0, y1)`` [m] from the site.
+    """
     x, y, z = _subsample(*_region(site, half_width), PLAN_POINTS)
     dx, dy = float(x[1] - x[0]), float(y[1] - y[0])
     ls = LightSource(azdeg=315, altdeg=45)
@@ -139,7 +143,7 @@ def _track(ax, site: MapSite, result, *, labels: bool) -> None:
 
 def _plan_panel(fig, ax, site: MapSite, result, half_width: float, norm: Normalize) -> None:
     """(b): the map as a hillshade with contours, the envelope's step edges and the flight's ground track."""
-    ext = _shade(ax, site, half_width, norm, contours=10)
+    ext = hillshade(ax, site, half_width, norm, contours=10)
     _track(ax, site, result, labels=True)
     ax.set_xlim(ext[0], ext[1])
     ax.set_ylim(ext[2], ext[3])
@@ -152,7 +156,7 @@ def _plan_panel(fig, ax, site: MapSite, result, half_width: float, norm: Normali
     near = 1.2 * max(float(np.max(np.abs(r[:, :2]))), site.pad_m)
     if near < ZOOM_BELOW * half_width:  # the track is small on the region: zoom on it in an inset
         ins = ax.inset_axes((0.56, 0.02, 0.42, 0.42))
-        _shade(ins, site, near, norm, contours=6)
+        hillshade(ins, site, near, norm, contours=6)
         _track(ins, site, result, labels=False)
         ins.set_xlim(-near, near)
         ins.set_ylim(-near, near)

@@ -3,7 +3,7 @@
 Steps (run in order, each timed): the nominal example, the comparison in both
 perturbation cases, the Monte Carlo campaign, the fuel-optimality gap study,
 the symbolic checks, the realism study (every law under sampled guidance,
-navigation errors and thrust limits) and, beyond the paper, the nominal state flown with the final time
+navigation errors and thrust limits), the terrain study (every law over synthetic maps and a real DEM) and, beyond the paper, the nominal state flown with the final time
 chosen automatically and with the convex reference re-solved in the loop. A step reuses finished results (the campaign store), so an
 interrupted reproduction resumes. A manifest (``manifest.json`` and
 ``config.toml``) records package versions, seeds, the configuration and the
@@ -147,6 +147,18 @@ def _realism_options(run: RunOptions) -> dict:
     )
 
 
+def _terrain_options(run: RunOptions) -> dict:
+    from mss_casadi.analyses.terrain import DEFAULT_STORE, QUICK_GRID, TerrainGrid
+
+    grid = QUICK_GRID if run.quick else TerrainGrid()
+    return dict(
+        grid=grid.with_(seed=run.campaign_seed),
+        store=run.stores / DEFAULT_STORE.name,  # the terrain command's store when run.stores is results/
+        workers=run.workers,
+        progress=run.progress,
+    )
+
+
 def _checks_options(run: RunOptions) -> dict:
     return dict(
         samples=500 if run.quick else 2000, n_states=2 if run.quick else 6, seed=run.checks_seed, progress=run.progress
@@ -177,6 +189,7 @@ STEPS: list[Step] = [
     Step("gap", _gap_options),
     Step("checks", _checks_options),
     Step("realism", _realism_options),
+    Step("terrain", _terrain_options),
     Step("beyond", _progress_options),
 ]
 
@@ -303,6 +316,7 @@ def _seeds(cfg: Config, run: RunOptions) -> dict:
         "gap": run.campaign_seed,
         "checks": run.checks_seed,
         "realism": run.campaign_seed,
+        "terrain": run.campaign_seed,
         "beyond": cfg.scenario.seed,
     }
 

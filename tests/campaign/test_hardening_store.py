@@ -405,12 +405,13 @@ def test_tasks_are_taken_from_a_generator_as_the_pool_has_room():
     assert sorted([first, *stream]) == list(range(40))
 
 
-def test_a_campaign_of_a_billion_states_starts_at_once(tmp_path):
+def test_a_campaign_of_a_million_states_starts_at_once(tmp_path):
+    """The largest campaign the command takes (MAX_STATES = 10^6 states) starts storing runs at once (lazy sample)."""
     store = tmp_path / "huge.sqlite"
     argv = [
         "montecarlo",
         "--n",
-        "1000000000",
+        "1000000",
         "--laws",
         "ogl",
         "--cases",
@@ -440,7 +441,7 @@ def test_a_campaign_of_a_billion_states_starts_at_once(tmp_path):
         proc.kill()
         err = proc.communicate(timeout=60)[1].decode()
     assert stored >= 8, f"no runs stored in 90 s: {err[-500:]}"
-    assert "/1000000000" in err  # the progress bar, with the campaign's total
+    assert "/1000000" in err  # the progress bar, with the campaign's total
 
 
 def test_rejected_draws_are_handed_over_in_chunks_as_they_are_drawn(monkeypatch):

@@ -190,6 +190,14 @@ CASES = [
     ("simulate-thrust-min-20000", ["simulate", "--thrust-min", "20000"], "thrust_min_n = 20000", "--thrust-min"),
     ("simulate-thrust-min-9300", ["simulate", "--thrust-min", "9300"], "m0 g = 1905 kg x 3.7114", "[0, 7070.2)"),
     ("montecarlo-config-thrust-min", ["montecarlo", *SMALL, "--config", "floor.toml"], "29000", "[0, 7070.2)"),
+    # --- the terrain study (issue 23, section 3)
+    ("terrain-reliefs-text", ["terrain", "--reliefs", "abc"], "'abc' is not a number", "e.g. --reliefs 50 200"),
+    ("terrain-reliefs-high", ["terrain", "--reliefs", "2000"], "reliefs_m = 2000.0", "[0, 1000] m"),
+    ("terrain-maps-huge", ["terrain", "--maps", "1000"], "--maps 1000", "[0, 100]"),
+    ("terrain-crater-density", ["terrain", "--crater-density", "20"], "crater_density = 20", "[0, 10]"),
+    ("terrain-no-map", ["terrain", "--maps", "0", "--no-dem"], "has no map", "or the real DEM"),
+    ("terrain-n-zero", ["terrain", "--n", "0"], "--n 0", "[1, 1000000]"),
+    ("terrain-law", ["terrain", "--laws", "pd", "--no-dem", "--maps", "1", "--n", "1"], "'pd'", "FILE.py:NAME"),
     # --- the t_f rules and the site check (issue 23's commands)
     ("gap-tf-quartic", ["gap", "--tf", "quartic", *GAP_SMALL], "not quartic", "--tf auto"),
     ("site-no-map", ["site", "--no-figures"], "terrain.map is not set", "--terrain"),

@@ -9,7 +9,7 @@ from mss_casadi.campaign.stats import campaign_statistics, table_markdown
 from mss_casadi.campaign.store import RunStore
 from mss_casadi.cli import main
 from mss_casadi.laws.registry import law_labels
-from mss_casadi.studies.reproduce import QUICK_N, _campaign
+from mss_casadi.studies.reproduce import QUICK_N, STEPS, _campaign
 
 FIGURES = [
     "bigPlot",
@@ -49,7 +49,9 @@ TABLES = [
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("repro")
-    assert main(["reproduce", "--quick", "--out", str(out), "--workers", "2"]) == 0
+    # every step but the terrain study's (2.7 minutes; its outputs: tests/analyses/test_terrain.py)
+    steps = [s.name for s in STEPS if s.name != "terrain"]
+    assert main(["reproduce", "--quick", "--out", str(out), "--workers", "2", "--steps", *steps]) == 0
     return out
 
 
@@ -60,7 +62,16 @@ def test_every_output_is_written(quick):
     for name in TABLES + ["report.md", "manifest.json", "config.toml"]:
         assert (quick / name).stat().st_size > 0, name
     manifest = json.loads((quick / "manifest.json").read_text())
-    assert set(manifest["steps"]) == {"nominal", "compare", "montecarlo", "gap", "checks", "realism", "beyond"}
+    assert set(manifest["steps"]) == {
+        "nominal",
+        "compare",
+        "montecarlo",
+        "gap",
+        "checks",
+        "realism",
+        "terrain",
+        "beyond",
+    }
     assert all(s["wall_time_s"] > 0 for s in manifest["steps"].values())
     assert "casadi" in manifest["versions"] and manifest["quick"] is True
 
@@ -140,7 +151,7 @@ def test_seed_reaches_every_step_that_draws(tmp_path, fake_steps):
     assert main(["reproduce", "--quick", "--seed", "5", "--out", str(tmp_path)]) == 0
     got = _options(fake_steps)
     assert got["montecarlo"][1]["seed"] == 5 and got["gap"][1]["seed"] == 5 and got["checks"][1]["seed"] == 5
-    assert got["realism"][1]["grid"].seed == 5
+    assert got["realism"][1]["grid"].seed == 5 and got["terrain"][1]["grid"].seed == 5
     assert all(cfg.scenario.seed == 5 for cfg, _ in got.values())
     manifest = json.loads((tmp_path / "manifest.json").read_text())
     assert manifest["seeds"] == {
@@ -150,6 +161,7 @@ def test_seed_reaches_every_step_that_draws(tmp_path, fake_steps):
         "gap": 5,
         "checks": 5,
         "realism": 5,
+        "terrain": 5,
         "beyond": 5,
     }
     assert "montecarlo 5" in (tmp_path / "report.md").read_text()
@@ -223,8 +235,8 @@ def test_each_step_is_announced_as_it_starts_and_ends(tmp_path, fake_steps, caps
     """Issue 26, item 10: reproduce prints each step on stderr as it starts and ends, not only the table at the end."""
     assert main(["reproduce", "--quick", "--out", str(tmp_path)]) == 0
     err = capsys.readouterr().err.splitlines()
-    names = ["nominal", "compare", "montecarlo", "gap", "checks", "realism", "beyond"]
-    starts = [f"step {k}/7 {name} ..." for k, name in enumerate(names, 1)]
+    names = ["nominal", "compare", "montecarlo", "gap", "checks", "realism", "terrain", "beyond"]
+    starts = [f"step {k}/8 {name} ..." for k, name in enumerate(names, 1)]
     assert [ln for ln in err if ln.endswith(" ...")] == starts
     ends = [ln for ln in err if " done in " in ln]
     assert [ln.split(" done in ")[0] for ln in ends] == [s[: -len(" ...")] for s in starts]
