@@ -24,7 +24,7 @@ SURFACE_POINTS = 200
 #: The surface covers the flights' region times this.
 MARGIN = 1.15
 #: Colours of the flights, in turn (the first is magenta: it stands out from the height colour map).
-COLOURS = ("magenta", "orange", "cyan", "red", "yellow", "lime", "white")
+COLOURS = ("magenta", "orange", "cyan", "red", "gold", "lime", "saddlebrown", "blue")
 
 
 def _plotly():

@@ -63,7 +63,7 @@ def plot_plans(result, path: str | Path) -> list[Path]:
     """
     labels, colours = law_labels(), _colours(result.laws)
     rows, cols = _grid(len(result.maps))
-    fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 4.4 * rows + 0.6), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 4.8 * rows + 0.6), squeeze=False)
     for i, (m, cc) in enumerate(zip(result.maps, result.campaigns)):
         ax = axes.flat[i]
         ms = map_site(cc.base.terrain)
@@ -94,7 +94,7 @@ def plot_plans(result, path: str | Path) -> list[Path]:
         "with the map; x: the site)",
         fontsize=10,
     )
-    fig.tight_layout(rect=(0, 0.1 if rows == 1 else 0.06, 1, 0.96))
+    fig.tight_layout(rect=(0, 0.1 if rows == 1 else 0.06, 1, 0.96), h_pad=2.5)
     return save_figure(fig, path)
 
 

@@ -21,6 +21,8 @@ from tqdm import tqdm
 from mss_casadi.analyses.terrain import (
     CLASS_STEM,
     DEFAULT_STORE,
+    DEM_CLASS,
+    DEM_FILE,
     TABLE_STEM,
     TERRAIN_LAWS,
     StudyMap,
@@ -100,7 +102,7 @@ class TerrainStudy(Executed):
                 {
                     "name": m.name,
                     "class": m.kind,
-                    "map": m.spec,
+                    "map": DEM_FILE if m.kind == DEM_CLASS else m.spec,  # not this machine's path of matplotlib
                     "site": list(m.site),
                     "campaign_id": cc.campaign_id,
                     "envelope": {"heights": list(cc.base.terrain.heights), "widths": list(cc.base.terrain.widths)},
