@@ -301,7 +301,18 @@ def map_campaign(
 
 
 def p5_clearance(rows: Sequence[RunRow]) -> float:
-    """5th percentile of the smallest height above the map [m] over the runs that did not fail (NaN if none)."""
+    """5th percentile of the smallest height above the map [m] over the runs that did not fail.
+
+    Parameters
+    ----------
+    rows : sequence of RunRow
+        Stored rows (``min_terrain_clearance_m`` of each).
+
+    Returns
+    -------
+    float
+        :func:`numpy.percentile` (linear) at 5 % of the finite clearances of the rows not ``failed``; NaN if none.
+    """
     x = [r.min_terrain_clearance_m for r in rows if r.status != FAILED and math.isfinite(r.min_terrain_clearance_m)]
     return float(np.percentile(x, 5)) if x else math.nan
 

@@ -32,7 +32,18 @@ def _colours(laws) -> dict[str, tuple]:
 
 
 def until_contact(f) -> int:
-    """Number of samples of a flight up to its first point below the map (all of them if none)."""
+    """Number of samples of a flight up to its first point below the map (all of them if none).
+
+    Parameters
+    ----------
+    f : Flight
+        A flight of the terrain study (:class:`mss_casadi.studies.terrain.Flight`): its ``clearance`` [m].
+
+    Returns
+    -------
+    int
+        The samples to draw: through the first one with a negative clearance.
+    """
     below = np.flatnonzero(f.clearance < 0)
     return int(below[0]) + 1 if below.size else len(f.t)
 

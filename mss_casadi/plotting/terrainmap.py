@@ -112,8 +112,23 @@ def _profile_panel(ax, site: MapSite, result) -> None:
 def hillshade(ax, site: MapSite, half_width: float, norm: Normalize, contours: int) -> tuple[float, ...]:
     """Hillshade of the square of ``half_width`` around the site on ``ax``, with ``contours`` contour levels.
 
-    Heights are in the site's frame (the map minus the site's height), coloured by :data:`CMAP` through ``norm``;
-    returns the image's extent ``(x0, x1, y0, y1)`` [m] from the site.
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axis (east against north of the site, metres).
+    site : MapSite
+        The map and the site; heights are drawn in the site's frame (the map minus the site's height).
+    half_width : float
+        Half-width of the square [m].
+    norm : matplotlib.colors.Normalize
+        The heights' colour scale (:data:`CMAP`).
+    contours : int
+        Number of contour levels (0: none).
+
+    Returns
+    -------
+    tuple of float
+        The image's extent ``(x0, x1, y0, y1)`` [m] from the site.
     """
     x, y, z = _subsample(*_region(site, half_width), PLAN_POINTS)
     dx, dy = float(x[1] - x[0]), float(y[1] - y[0])

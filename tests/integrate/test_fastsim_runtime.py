@@ -28,7 +28,8 @@ def _close(a, b, rtol=1e-9):
     assert np.allclose(a.final_velocity_mps, b.final_velocity_mps, rtol=rtol, atol=1e-12)
 
 
-@pytest.mark.parametrize("law", ["mss-otalg", "aug-osg"])
+# aug. OSG's case compiles a second model (16 s warm): slow; MSS-OTALG's runs by default
+@pytest.mark.parametrize("law", ["mss-otalg", pytest.param("aug-osg", marks=pytest.mark.slow)])
 def test_gains_at_run_time_equal_gains_compiled_in(law, monkeypatch):
     """Two gain sets from one compiled model, each equal to its own compiled-in model's run."""
     cfgs = [BASE, BASE.with_(**GAINS[law])]
@@ -44,6 +45,7 @@ def test_gains_at_run_time_equal_gains_compiled_in(law, monkeypatch):
     assert runtime[0].fuel_used_kg != runtime[1].fuel_used_kg  # the gains reach the guidance
 
 
+@pytest.mark.slow  # 20 s warm (a batch of lanes with their own gains and t_f)
 def test_each_lane_flies_its_own_gains_and_t_f(monkeypatch):
     """Two gain sets and two final times in one batch (one mapped call): each lane as if it flew alone."""
     law = "mss-otalg"

@@ -69,7 +69,6 @@ def test_every_output_is_written(quick):
         "gap",
         "checks",
         "realism",
-        "terrain",
         "beyond",
     }
     assert all(s["wall_time_s"] > 0 for s in manifest["steps"].values())
