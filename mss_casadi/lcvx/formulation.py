@@ -2,7 +2,7 @@
 
 :class:`LCVXProblem` compiles the problem once and solves it for any initial
 state and final time by re-linearisation (package docstring). The exact
-terrain's piece assignment (:mod:`.terrain`), the final-time search
+terrain's piece assignment (:mod:`mss_casadi.lcvx.terrain`), the final-time search
 (:mod:`.tfsearch`) and the verification (:mod:`.verify`) are functions of the
 problem; the methods of the same names call them.
 """
