@@ -53,6 +53,7 @@ __all__ = [
     "TERRAIN_LAWS",
     "SIZE_M",
     "RESOLUTION_M",
+    "RESOLUTIONS_M",
     "CRATER_DIAMETERS",
     "DEM_FILE",
     "DEM_CLASS",
@@ -77,7 +78,10 @@ __all__ = [
 TERRAIN_LAWS = ("mss-otalg", "mss-otalg-otbu", "mss-otalg-otbu-k3", "otalg-otbu", "aug-osg", "ogl", "lcvx-mpc")
 #: Side [m] and grid spacing [m] of the synthetic maps.
 SIZE_M, RESOLUTION_M = 12000.0, 10.0
-#: Crater diameters [m] of the synthetic maps (at least 5 cells across; the largest a few times the steps' widths).
+#: Grid spacings [m] a study's synthetic maps may have (each divides :data:`SIZE_M`; 5 m maps hold 5.8 M cells).
+RESOLUTIONS_M = (5.0, 10.0, 20.0, 40.0)
+#: Crater diameters [m] of the synthetic maps (the smallest at least 5 cells across: 50 m at 10 m; the largest a few
+#: times the steps' widths).
 CRATER_DIAMETERS = (50.0, 1500.0)
 #: The real map: matplotlib's sample DEM.
 DEM_FILE = "jacksboro_fault_dem.npz"
@@ -121,6 +125,9 @@ class TerrainGrid:
     """Perturbation cases."""
     dispersion: str = DEFAULT_DISPERSION
     """Reading of Table 1's SD row."""
+    resolution_m: float = RESOLUTION_M
+    """Grid spacing of the synthetic maps [m], one of :data:`RESOLUTIONS_M` (the quick grid's is 20 m: its
+    campaign models, which carry the map as C code, compile four times smaller)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(
@@ -151,6 +158,9 @@ class TerrainGrid:
             object.__setattr__(self, "laws", (self.laws,) if isinstance(self.laws, str) else tuple(self.laws))
         if self.dispersion not in DISPERSIONS:
             raise ConfigError(f"dispersion = {self.dispersion!r} is unknown; choose one of {list(DISPERSIONS)}")
+        if self.resolution_m not in RESOLUTIONS_M:
+            raise ConfigError(f"resolution_m = {self.resolution_m!r} must be one of {list(RESOLUTIONS_M)} m; e.g. 10")
+        object.__setattr__(self, "resolution_m", float(self.resolution_m))
         if not (self.maps and self.reliefs_m) and not self.dem:
             raise ConfigError("the terrain study has no map: give maps >= 1 and a relief level, or the real DEM")
 
@@ -158,9 +168,9 @@ class TerrainGrid:
         return replace(self, **changes)
 
 
-#: The quick grid (``terrain --quick``, ``reproduce --quick``): one synthetic map of 200 m relief and the DEM,
-#: 2 states each.
-QUICK_GRID = TerrainGrid(maps=1, reliefs_m=(200.0,), n=2)
+#: The quick grid (``terrain --quick``, ``reproduce --quick``): one synthetic map of 200 m relief at 20 m and the
+#: DEM, 2 states each.
+QUICK_GRID = TerrainGrid(maps=1, reliefs_m=(200.0,), n=2, resolution_m=20.0)
 
 
 @dataclass(frozen=True)
@@ -182,7 +192,9 @@ def relief_class(relief_m: float) -> str:
     return f"relief {relief_m:g} m"
 
 
-def synthetic_study_map(seed: int, relief_m: float, crater_density: float = 1.0) -> TerrainMap:
+def synthetic_study_map(
+    seed: int, relief_m: float, crater_density: float = 1.0, resolution_m: float = RESOLUTION_M
+) -> TerrainMap:
     """The study's synthetic map of one seed and relief level (module docstring).
 
     Parameters
@@ -193,21 +205,23 @@ def synthetic_study_map(seed: int, relief_m: float, crater_density: float = 1.0)
         RMS height of the fractal relief [m].
     crater_density : float, optional
         Crater density as a multiple of the generator's default (default 1).
+    resolution_m : float, optional
+        Grid spacing [m] (default :data:`RESOLUTION_M`, 10 m).
 
     Returns
     -------
     TerrainMap
-        A 12 km map at 10 m centred on (0, 0).
+        A 12 km map centred on (0, 0).
     """
     from mss_casadi.model.synthetic import SyntheticTerrain, synthetic_map
 
     return synthetic_map(
         seed,
         size_m=SIZE_M,
-        resolution_m=RESOLUTION_M,
+        resolution_m=resolution_m,
         roughness_m=relief_m,
         crater_density=crater_density * SyntheticTerrain.crater_density,
-        crater_diameters=CRATER_DIAMETERS,
+        crater_diameters=(max(CRATER_DIAMETERS[0], 5 * resolution_m), CRATER_DIAMETERS[1]),  # 5 cells at least
         rock_abundance=0.0,
     )
 
@@ -250,11 +264,12 @@ def study_maps(grid: TerrainGrid, folder: str | Path) -> list[StudyMap]:
     out = []
     for relief in grid.reliefs_m:
         for seed in range(grid.seed, grid.seed + grid.maps):
-            path = folder / f"synthetic-s{seed}-r{relief:g}-c{grid.crater_density:g}.npz"
+            res = "" if grid.resolution_m == RESOLUTION_M else f"-d{grid.resolution_m:g}"
+            path = folder / f"synthetic-s{seed}-r{relief:g}-c{grid.crater_density:g}{res}.npz"
             if path.exists():
                 tmap = load_map(str(path))
             else:
-                tmap = synthetic_study_map(seed, relief, grid.crater_density)
+                tmap = synthetic_study_map(seed, relief, grid.crater_density, grid.resolution_m)
                 tmp = path.with_name(path.stem + ".part.npz")
                 np.savez(tmp, z=tmap.z, x=tmap.x, y=tmap.y)
                 tmp.replace(path)  # a map file is whole or absent (an interrupted write leaves no map)

@@ -1,6 +1,6 @@
 """``mss-casadi terrain``: every law over synthetic maps and a real DEM, from Table 1's states.
 
-``--maps`` synthetic maps (12 km, 10 m grid; seeds from ``--seed``) per relief level (``--reliefs``, the RMS
+``--maps`` synthetic maps (12 km, a 10 m grid unless ``--resolution``; seeds from ``--seed``) per relief level (``--reliefs``, the RMS
 height of the fractal relief [m]; each level is a map class; craters at ``--crater-density`` times the
 generator's default) and matplotlib's real USGS DEM (``--no-dem`` leaves it out). On each map the site is the
 high node nearest the centre; MSS-OTALG, aug. OSG and lcvx-mpc fly the map's step envelope, the OTBU laws
@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from mss_casadi.analyses.terrain import DEFAULT_STORE, MAX_MAPS, QUICK_GRID, TerrainGrid
+from mss_casadi.analyses.terrain import DEFAULT_STORE, MAX_MAPS, QUICK_GRID, RESOLUTIONS_M, TerrainGrid
 from mss_casadi.campaign.spec import DISPERSIONS
 from mss_casadi.cli.common import MAX_STATES, add_tf_option, count, real
 from mss_casadi.cli.montecarlo import add_executor_options, add_output_options, run_grid_study, split_values
@@ -58,6 +58,14 @@ def add_parser(sub) -> None:
         **real(1.0, what="multiple of the default crater density"),  # its range [0, 10]: TerrainGrid
         metavar="X",
         help="crater density as a multiple of the generator's default, in [0, 10] (default 1)",
+    )
+    p.add_argument(
+        "--resolution",
+        type=float,
+        choices=RESOLUTIONS_M,
+        metavar="M",
+        help=f"grid spacing of the synthetic maps [m], one of {', '.join(f'{r:g}' for r in RESOLUTIONS_M)} "
+        f"(default {d.resolution_m:g}; --quick {QUICK_GRID.resolution_m:g})",
     )
     p.add_argument("--no-dem", action="store_true", help="leave out the real DEM")
     p.add_argument(
@@ -120,6 +128,8 @@ def grid_from_args(args) -> TerrainGrid:
         kw["cases"] = tuple(split_values(args.cases) or ())
     if args.no_dem:
         kw["dem"] = False
+    if args.resolution is not None:
+        kw["resolution_m"] = args.resolution
     for name in ("maps", "n", "seed", "dispersion", "crater_density"):
         if getattr(args, name) is not None:
             kw[name] = getattr(args, name)

@@ -33,6 +33,7 @@ from mss_casadi.model.mapsite import PAD_HINT_M
         ({"reliefs_m": (50.0, 2000.0)}, "[0, 1000] m"),
         ({"reliefs_m": (50.0, 50.0)}, "repeat a level"),
         ({"crater_density": 11.0}, "[0, 10]"),
+        ({"resolution_m": 7.0}, "resolution_m = 7.0"),
         ({"maps": 0, "dem": False}, "has no map"),
         ({"n": 0}, "n = 0"),
         ({"cases": ("sideways",)}, "'sideways'"),
@@ -113,6 +114,7 @@ def test_study_maps_are_written_once_with_a_high_site(tmp_path):
 def test_the_dem_is_in_the_quick_grid(tmp_path):
     maps = study_maps(QUICK_GRID, tmp_path)
     assert [m.kind for m in maps] == ["relief 200 m", DEM_CLASS]
+    assert maps[0].spec.endswith("synthetic-s0-r200-c1-d20.npz") and load_map(maps[0].spec).shape == (601, 601)
     assert maps[1].spec.endswith("jacksboro_fault_dem.npz")
 
 

@@ -13,7 +13,7 @@ SMALL = ["--maps", "1", "--reliefs", "50", "--no-dem", "--n", "1", "--laws", "og
 def test_options_make_the_grid():
     args = build_parser().parse_args(["terrain", "--quick"])
     g = grid_from_args(args)
-    assert (g.maps, g.reliefs_m, g.dem, g.n) == (1, (200.0,), True, 2)
+    assert (g.maps, g.reliefs_m, g.dem, g.n, g.resolution_m) == (1, (200.0,), True, 2, 20.0)
     args = build_parser().parse_args(["terrain", "--reliefs", "20,80", "--crater-density", "0", "--no-dem", "--n", "3"])
     g = grid_from_args(args)
     assert (g.maps, g.reliefs_m, g.crater_density, g.dem, g.n) == (2, (20.0, 80.0), 0.0, False, 3)
