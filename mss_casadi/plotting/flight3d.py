@@ -8,7 +8,6 @@ line, the site a marker.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -16,6 +15,7 @@ import numpy as np
 
 from mss_casadi.errors import ConfigError
 from mss_casadi.model.mapsite import MapSite
+from mss_casadi.plotting.terrainmap import map_region
 
 __all__ = ["SURFACE_POINTS", "flight_figure", "write_flight_html"]
 
@@ -35,6 +35,17 @@ def _plotly():
             "the 3-D view needs plotly, the optional extra '3d': pip install -e \".[3d]\" (or pip install plotly)"
         ) from None
     return go
+
+
+def _paths(flights) -> list[tuple[str, np.ndarray]]:
+    """The flights' positions as float arrays, each checked to be N x 3."""
+    paths = []
+    for name, r in flights:
+        r = np.asarray(r, dtype=float)
+        if r.ndim != 2 or r.shape[1] != 3 or r.shape[0] < 1:
+            raise ConfigError(f"flight {name!r}: positions must be an N x 3 array, got shape {r.shape}")
+        paths.append((name, r))
+    return paths
 
 
 def flight_figure(ms: MapSite, flights: Sequence[tuple[str, np.ndarray]], title: str = ""):
@@ -60,24 +71,13 @@ def flight_figure(ms: MapSite, flights: Sequence[tuple[str, np.ndarray]], title:
         If plotly is not installed (the fix names the extra), or a flight is not an N x 3 array.
     """
     go = _plotly()
-    paths = []
-    for name, r in flights:
-        r = np.asarray(r, dtype=float)
-        if r.ndim != 2 or r.shape[1] != 3 or r.shape[0] < 1:
-            raise ConfigError(f"flight {name!r}: positions must be an N x 3 array, got shape {r.shape}")
-        paths.append((name, r))
+    paths = _paths(flights)
     reach = max([float(np.max(np.abs(r[:, :2]))) for _, r in paths] + [100.0])
-    half = min(MARGIN * reach, ms.room_m)
-    sx, sy = ms.site
-    x, y = np.asarray(ms.tmap.x) - sx, np.asarray(ms.tmap.y) - sy
-    jx, iy = np.flatnonzero(np.abs(x) <= half), np.flatnonzero(np.abs(y) <= half)
-    k = max(1, math.ceil(max(jx.size, iy.size) / SURFACE_POINTS))
-    jx, iy = jx[::k], iy[::k]
-    z = np.asarray(ms.tmap.z)[np.ix_(iy, jx)] - ms.site_height_m
+    x, y, z = map_region(ms, min(MARGIN * reach, ms.room_m), SURFACE_POINTS)
     data = [
         go.Surface(
-            x=x[jx],
-            y=y[iy],
+            x=x,
+            y=y,
             z=z,
             colorscale="earth",
             showscale=True,

@@ -19,7 +19,7 @@ from mss_casadi.model.envelope import radial_profile
 from mss_casadi.model.mapsite import MapSite
 from mss_casadi.plotting.common import plt, save_figure, terrain_outline
 
-__all__ = ["map_flight_figure", "plot_map_flight", "hillshade", "CMAP"]
+__all__ = ["map_flight_figure", "plot_map_flight", "hillshade", "map_region", "CMAP"]
 
 #: Largest number of grid points per side of the 3-D surface (the map is subsampled to it, for speed).
 SURFACE_POINTS = 150
@@ -54,6 +54,27 @@ def _subsample(x: np.ndarray, y: np.ndarray, z: np.ndarray, n: int):
     """Every k-th grid point (the same k on both axes) so that neither side has more than about ``n`` points."""
     k = max(1, math.ceil(max(z.shape) / n))
     return x[::k], y[::k], z[::k, ::k]
+
+
+def map_region(site: MapSite, half_width: float, points: int):
+    """The map around the site in the site's frame, subsampled to at most about ``points`` per side.
+
+    Parameters
+    ----------
+    site : MapSite
+        The map and the site.
+    half_width : float
+        Half-width of the square around the site [m].
+    points : int
+        Largest number of grid points per side (every k-th point is kept, the same k on both axes).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(x, y, z)``: offsets from the site [m] and heights minus the site's height [m], ``z[i, j]`` at
+        ``(x[j], y[i])``.
+    """
+    return _subsample(*_region(site, half_width), points)
 
 
 def _flight_radius(site: MapSite, result) -> float:
