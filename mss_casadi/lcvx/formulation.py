@@ -19,6 +19,7 @@ import numpy as np
 from mss_casadi.errors import ConfigError
 from mss_casadi.lcvx import terrain as _terrain
 from mss_casadi.lcvx import tfsearch as _tfsearch
+from mss_casadi.lcvx.canonical import CanonicalClarabel, assign
 from mss_casadi.lcvx.common import (
     ACC_SCALE,
     LENGTH_SCALE,
@@ -124,6 +125,10 @@ class LCVXProblem:
     reuse_solver = (
         True  #: keep the solver object between solves (cvxpy warm_start); lcvx.mpc sets False (its docstring)
     )
+    #: Solve with Clarabel on the canonical data (:mod:`mss_casadi.lcvx.canonical`): the same solutions to the bit,
+    #: without cvxpy's per-solve chain and without the multipliers (the searches that read them go through cvxpy).
+    #: lcvx.mpc sets it on its problems; default False.
+    direct = False
     #: Re-linearisation stops without the confirming solve when the next solve's fuel change predicted from the
     #: thrust bounds' multipliers (:meth:`_predicted_change`) is below this [kg]; 0 (default): every re-linearisation
     #: ends with a solve that moved the fuel by less than ``fuel_tol``. Set only inside the searches
@@ -208,12 +213,14 @@ class LCVXProblem:
         self.target_constraint = r[n] == self.p_rf
         cons = [r[0] == self.p_r0, v[0] == self.p_v0, q[0] == self.p_q0, self.target_constraint, v[n] == self.p_vf]
         cons += zoh_constraints(r, v, acc, self.p_dt, self.p_h2)  # exact zero-order hold of u, sigma (AP07 (34))
-        self.thrust_upper = s <= self.p_c2 - cp.multiply(self.p_mu2, q[:-1])  # tangent upper bound, AP07 (37)
+        self.thrust_ceiling = self.p_c2 - cp.multiply(self.p_mu2, q[:-1])  # tangent of rho2 e^-q, AP07 (37)
+        self.thrust_upper = s <= self.thrust_ceiling
+        self.mass_floor = q >= self.p_qlo  # the max-burn mass, AP07 (38)
         cons += [
             q[1:] == q[:-1] - self.p_adt * s,
             cp.norm(u, 2, axis=1) <= s,  # AP07 (35)
             self.thrust_upper,
-            q >= self.p_qlo,  # AP07 (38)
+            self.mass_floor,
             q <= self.p_qhi,
         ]
         cons += self._lower_bound_and_paths(r, v, q, s)
@@ -267,6 +274,14 @@ class LCVXProblem:
         )
         return t, q_lo, q_hi
 
+    def floor_slope(self, m0: float, tf: float) -> np.ndarray:
+        """d q_lo / d rho2 [1/N] of the max-burn floor of :meth:`_mass_profiles` (N + 1,): -alpha t / (m0 - alpha rho2 t)
+        where the floor is a mass, 0 where it stands in for no bound."""
+        t, q_lo, _ = self._mass_profiles(m0, tf)
+        m_burn = m0 - self.alpha * self.rho2 * t
+        moves = (m_burn > 0) & (q_lo > _Z_FLOOR)
+        return np.where(moves, -self.alpha * t / np.where(moves, m_burn, 1.0), 0.0)
+
     def _expansion(self, q0: np.ndarray) -> dict:
         """The thrust bounds' coefficients about the expansion point q0 (N + 1,) (AP07 (36)-(37)): ``mu2``, ``c2``
         and, with rho1 > 0, ``a1``, ``b1``, ``c1`` (the Parameters of the same names)."""
@@ -282,7 +297,7 @@ class LCVXProblem:
     def _set_expansion(self, q0: np.ndarray) -> None:
         """Expansion point q0 (N + 1,) of the thrust bounds (AP07 (36)-(37))."""
         for name, value in self._expansion(q0).items():
-            getattr(self, "p_" + name).value = value
+            assign(getattr(self, "p_" + name), value)
 
     def _bound_room(self, coef: dict, q: np.ndarray, s: np.ndarray) -> list:
         """Room ``rhs - lhs`` of the thrust bounds with the coefficients ``coef`` (:meth:`_expansion`) at the point
@@ -308,22 +323,28 @@ class LCVXProblem:
 
     def _set_state(self, r0, v0, m0, tf) -> tuple[np.ndarray, np.ndarray]:
         dt = tf / self.n / TIME_SCALE
-        self.p_r0.value = np.asarray(r0) / LENGTH_SCALE
-        self.p_v0.value = np.asarray(v0) / VEL_SCALE
-        self.p_q0.value = math.log(m0 / self.m_ref)
-        self.p_dt.value = dt
-        self.p_h2.value = 0.5 * dt * dt
-        self.p_adt.value = self.alpha * ACC_SCALE * TIME_SCALE * dt
+        assign(self.p_r0, np.asarray(r0) / LENGTH_SCALE)
+        assign(self.p_v0, np.asarray(v0) / VEL_SCALE)
+        assign(self.p_q0, math.log(m0 / self.m_ref))
+        assign(self.p_dt, dt)
+        assign(self.p_h2, 0.5 * dt * dt)
+        assign(self.p_adt, self.alpha * ACC_SCALE * TIME_SCALE * dt)
         if self.terrain_mode == "exact":
-            self.p_hdt.value = 0.5 * dt
+            assign(self.p_hdt, 0.5 * dt)
         _, q_lo, q_hi = self._mass_profiles(m0, tf)
-        self.p_qlo.value = q_lo
-        self.p_qhi.value = q_hi
+        assign(self.p_qlo, q_lo)
+        assign(self.p_qhi, q_hi)
         return q_lo, q_hi
 
     # ----------------------------------------------------------------- solves
     def _solve_once(self) -> str:
-        """One convex solve; returns the cvxpy status (or "solver_error: ...")."""
+        """One convex solve; returns the cvxpy status (or "solver_error: ...").
+
+        With :attr:`direct` (CLARABEL, and no search reading the multipliers), Clarabel on the canonical data
+        (:class:`~mss_casadi.lcvx.canonical.CanonicalClarabel`, compiled once per problem); else ``problem.solve``.
+        """
+        if self.direct and self.solver == "CLARABEL" and not (self.screen_moves or self.predicted_stop_kg > 0):
+            return self.canonical(self.problem).solve()
         try:
             with warnings.catch_warnings():  # "optimal_inaccurate" is reported in the result instead
                 warnings.simplefilter("ignore", UserWarning)
@@ -331,6 +352,16 @@ class LCVXProblem:
         except cp.error.SolverError as exc:
             return f"{SOLVER_ERROR}: {exc}"
         return self.problem.status
+
+    def canonical(self, problem: cp.Problem) -> CanonicalClarabel:
+        """The :class:`~mss_casadi.lcvx.canonical.CanonicalClarabel` of ``problem`` (this problem's, or one built on
+        its variables and Parameters, e.g. G-FOLD's landing-error problem) at this problem's solver options, built
+        once and kept."""
+        cache = self.__dict__.setdefault("_canonical", {})
+        solver = cache.get(id(problem))
+        if solver is None:
+            solver = cache[id(problem)] = CanonicalClarabel(problem, self.solver_options)
+        return solver
 
     def _fuel(self, m0: float) -> float:
         return m0 - self.m_ref * math.exp(float(self.q.value[-1]))
@@ -343,7 +374,7 @@ class LCVXProblem:
             u=self.u.value.copy(),
             s=self.s.value.copy(),
         )
-        if getattr(self, "terrain_rows", None) is not None:  # their multipliers price a move of the pieces
+        if self.screen_moves and getattr(self, "terrain_rows", None) is not None:  # they price a move of the pieces
             snap["terrain_duals"] = [np.array(c.dual_value, dtype=float) for c in self.terrain_rows]
         return snap
 
@@ -388,6 +419,7 @@ class LCVXProblem:
         search_switches: bool = True,
         explain: bool = True,
         search_step: int | None = None,
+        guess_only: bool = False,
     ) -> LCVXResult:
         """Fuel-optimal trajectory for a fixed final time ``tf`` [s].
 
@@ -398,7 +430,9 @@ class LCVXProblem:
         them, first step ``search_step`` (default N // 50). Returns ``status == INFEASIBLE`` (with ``reason``)
         rather than an exception when no trajectory exists. ``explain``: when the solve fails, compare ``tf``
         with the minimum feasible final time (:func:`mss_casadi.lcvx.tfsearch.explain_failure`), so that a
-        horizon too short for the thrust is reported as infeasible, not as a solver failure.
+        horizon too short for the thrust is reported as infeasible, not as a solver failure. ``guess_only``:
+        expand about ``q_guess`` only, without AP07's max-burn profile after it (lcvx-mpc's re-plans: over 60
+        flights the max-burn profile never made feasible a re-plan that its warm start did not, docs/lcvx-mpc.md).
         """
         if tf is None:
             raise ConfigError("tf is required for solve(); use solve_free_tf() for a free final time")
@@ -413,7 +447,7 @@ class LCVXProblem:
         # warm start (e.g. a neighbouring t_f of the golden-section search), then AP07's max-burn
         # profile; without a warm start the constant profile ln m0 is the fallback for long horizons
         if q_guess is not None:
-            guesses = [array("q_guess", q_guess, self.n + 1), q_lo]
+            guesses = [array("q_guess", q_guess, self.n + 1)] + ([] if guess_only else [q_lo])
         else:
             guesses = [q_lo, np.full(self.n + 1, math.log(m0 / self.m_ref))]
         if self.terrain_mode == "exact":

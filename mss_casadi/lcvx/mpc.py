@@ -43,6 +43,7 @@ import numpy as np
 from mss_casadi.errors import ConfigError
 from mss_casadi.laws.expressions import time_to_go, zem_zev_acceleration, zero_effort_velocity
 from mss_casadi.lcvx import terrain as _terrain
+from mss_casadi.lcvx.canonical import assign
 from mss_casadi.lcvx.common import ACC_SCALE, LENGTH_SCALE, SOLVED, VEL_SCALE
 from mss_casadi.lcvx.formulation import LCVXProblem
 from mss_casadi.lcvx.result import LCVXResult
@@ -57,6 +58,7 @@ __all__ = [
     "set_target",
     "plan_from_result",
     "landing_error_plan",
+    "least_ceiling",
 ]
 
 #: Floor of the terminal law's t_go in guidance periods: 5 periods (0.5 s at 10 Hz) keep the sampled ZEM/ZEV
@@ -66,6 +68,16 @@ TERMINAL_FLOOR_PERIODS = 5.0
 #: Step [fraction of T_max] by which a re-plan raises the flight's thrust ceiling when the plan within it is
 #: infeasible: small, because a fuel-optimal plan spends a raised ceiling at once (it burns later and harder).
 CEILING_STEP = 0.05
+
+#: Interior-point iterations after which a re-plan's solve stops and counts as infeasible (Clarabel's
+#: ``max_iter``, default 200): over 40 flights the solves that found a plan took 7-31, those that ran longer
+#: (89-200) ended infeasible or in a solver error.
+REPLAN_MAX_ITER = 50
+
+#: Tolerance [fraction of T_max] below a step within which the terrain-free plans' least ceiling (:func:`least_ceiling`)
+#: still tries that step: leaving the raise's own tangent term out moves the least ceiling by about |q - q0| (under
+#: 1 % in a re-plan) of the raise, at most 0.35 T_max.
+CEILING_TOL = 0.2 * CEILING_STEP
 
 #: A late plan (the last reserve of a re-plan) reaches the touchdown altitude at least this long [s] before the
 #: flight's end ``scenario.t_f``.
@@ -110,6 +122,9 @@ def mpc_problem(cfg: Config, terrain_mode: str, quality: str = "replan", ceiling
         fast = quality == "replan"
         tol = o.tolerance if fast else 1e-9
         options = dict(tol_gap_abs=tol, tol_gap_rel=tol, tol_feas=tol) if o.solver == "CLARABEL" else None
+        if fast and options is not None:
+            options["max_iter"] = REPLAN_MAX_ITER
+            options["iterative_refinement_enable"] = False
         prob = LCVXProblem(
             cfg.vehicle,
             cfg.planet,
@@ -122,6 +137,7 @@ def mpc_problem(cfg: Config, terrain_mode: str, quality: str = "replan", ceiling
             max_iterations=1 if fast else 40,
         )
         prob.reuse_solver = False  # each solve from its own data: a flight's bits do not depend on earlier flights
+        prob.direct = True  # Clarabel on the canonical data: the same plans, without cvxpy's per-solve chain
         _PROBLEMS[key] = prob
     prob.rho2 = rho2  # read by its _set_state and _set_expansion at every solve
     set_target(prob, *touchdown_target(cfg))
@@ -170,8 +186,8 @@ def set_target(prob: LCVXProblem, r_f, v_f) -> None:
     r_f, v_f : array_like
         Final position and velocity, shape (3,).
     """
-    prob.p_rf.value = np.asarray(r_f, dtype=float) / LENGTH_SCALE
-    prob.p_vf.value = np.asarray(v_f, dtype=float) / VEL_SCALE
+    assign(prob.p_rf, np.asarray(r_f, dtype=float) / LENGTH_SCALE)
+    assign(prob.p_vf, np.asarray(v_f, dtype=float) / VEL_SCALE)
 
 
 @dataclass
@@ -305,11 +321,7 @@ def landing_error_plan(
         _terrain.set_pieces(prob, switch, start)
     problem = _landing_error_problem(prob)
     set_target(prob, r_f, v_f)
-    try:
-        problem.solve(solver=prob.solver, warm_start=False, **prob.solver_options)
-    except cp.error.SolverError:
-        return None
-    if problem.status not in SOLVED:
+    if _solve(prob, problem) not in SOLVED:
         return None
     target = np.array(prob.r.value[-1]) * LENGTH_SCALE
     target[2] = r_f[2]
@@ -332,6 +344,80 @@ def landing_error_plan(
     if res.ok:
         return plan_from_result(res, prob, t, "gfold", target)
     return Plan(t, t_go / prob.n, u1, q1, (), "gfold", target, float(m - prob.m_ref * math.exp(q1[-1])))
+
+
+def least_ceiling(prob: LCVXProblem, r, v, m: float, t_go: float, q_guess: np.ndarray, ceiling: float) -> float | None:
+    """The least thrust ceiling [fraction of T_max] of a terrain-free plan from (r, v, m) over ``t_go``: one solve.
+
+    ``prob``'s constraints with its tangent upper bound (AP07 (37)) at ``ceiling`` raised by
+    delta T_max e^(-q0) / m_ref (the tangent's constant term at a ceiling delta higher; delta, a variable in
+    [0, 1 - ceiling]), minimising delta. The raise's own slope term, delta T_max e^(-q0) (q0 - q) / m_ref, is left
+    out (the problem stays convex), which moves delta by about |q - q0| of itself. The max-burn mass floor
+    (AP07 (38)) moves with the ceiling too: ln(m - alpha (ceiling + delta) T_max t) is replaced by its tangent at
+    delta = 0, which lies above it (the logarithm is concave), so the floor is a little stricter than the raised
+    ceiling's and delta errs high rather than low.
+
+    Parameters
+    ----------
+    prob : LCVXProblem
+        A terrain-free problem of :func:`mpc_problem` at ``ceiling`` (its target set).
+    r, v : array_like
+        Seen position [m] and velocity [m/s].
+    m : float
+        Mass [kg].
+    t_go : float
+        Horizon [s].
+    q_guess : numpy.ndarray
+        Expansion profile (N + 1,).
+    ceiling : float
+        ``prob``'s ceiling as a fraction of T_max.
+
+    Returns
+    -------
+    float or None
+        ``ceiling + delta``; None when no delta up to T_max makes a plan (or the solve fails).
+    """
+    problem, weight, slope, room, delta = _ceiling_problem(prob)
+    prob._set_state(r, v, m, t_go)
+    prob._set_expansion(q_guess)
+    t_max = prob.vehicle.t_max
+    assign(weight, prob.p_mu2.value * (t_max / prob.rho2))
+    assign(slope, prob.floor_slope(m, t_go) * t_max)
+    assign(room, max(1.0 - ceiling, 0.0))
+    if _solve(prob, problem) not in SOLVED:
+        return None
+    return ceiling + float(delta.value)
+
+
+def _ceiling_problem(prob: LCVXProblem) -> tuple:
+    """(problem, weight, slope, room, delta) of :func:`least_ceiling` on ``prob``'s variables (built once, cached)."""
+    cached = prob.__dict__.get("_ceiling")
+    if cached is None:
+        delta = cp.Variable(name="ceiling_raise")  # no attribute: its column is its own (lcvx.canonical)
+        weight = cp.Parameter(prob.n, nonneg=True, name="raise_weight")  # T_max e^-q0 in the problem's units
+        slope = cp.Parameter(prob.n + 1, name="floor_slope")  # d(max-burn ln mass) / d(ceiling), <= 0
+        room = cp.Parameter(nonneg=True, name="raise_room")
+        relaxed = (prob.thrust_upper, prob.mass_floor)
+        cons = [c for c in prob.problem.constraints if not any(c is x for x in relaxed)]
+        cons += [
+            prob.s <= prob.thrust_ceiling + cp.multiply(weight, delta),
+            prob.q >= prob.p_qlo + cp.multiply(slope, delta),
+            delta >= 0,
+            delta <= room,
+        ]
+        cached = prob.__dict__["_ceiling"] = (cp.Problem(cp.Minimize(delta), cons), weight, slope, room, delta)
+    return cached
+
+
+def _solve(prob: LCVXProblem, problem: cp.Problem) -> str:
+    """Solve ``problem`` (built on ``prob``'s variables) as ``prob`` solves (canonical data when ``prob.direct``)."""
+    if prob.direct and prob.solver == "CLARABEL":
+        return prob.canonical(problem).solve()
+    try:
+        problem.solve(solver=prob.solver, warm_start=False, **prob.solver_options)
+    except cp.error.SolverError:
+        return cp.SOLVER_ERROR
+    return problem.status
 
 
 def _landing_error_problem(prob: LCVXProblem) -> cp.Problem:
@@ -404,7 +490,8 @@ class LCVXMPC:
         """Forget the plans and the records (called before each flight)."""
         self.plan: Plan | None = None
         self.t_f = self.t_f0 = self.t_f_config
-        self.ceiling = self._margin()
+        self.ceiling = self.max_ceiling = self._margin()
+        self._missing = "none"  # the plan the last attempt lacked (_plan_to_site)
         self.t_plan = -math.inf
         self.handover_s = math.nan
         self.first_plan_ms = math.nan
@@ -450,7 +537,7 @@ class LCVXMPC:
             res, prob = self._reference_plan(t, r, v, m, ceiling)
             if res.ok:
                 if i:
-                    self.ceiling = ceiling
+                    self.ceiling = self.max_ceiling = ceiling
                     self.events.append((t, "margin"))
                 if self.free_tf:
                     self.t_f = t + res.tf_s
@@ -484,22 +571,21 @@ class LCVXMPC:
         q, switch = self.plan.guess(mpc_problem(self.cfg, "none"), t, t_go, m)
         plan = None
         base = self._margin()
-        ceilings = self._ceilings()
-        if ceilings[0] > base + 1e-12:  # a released margin is taken back as soon as a plan within it exists
-            ceilings = [base, *ceilings]
-        for ceiling in ceilings:  # the margin is released in steps, only when needed
-            plan = self._plan_to_site(t, r, v, m, t_go, q, switch, ceiling)
+        if self.ceiling > base + 1e-12:  # a released margin is taken back as soon as a plan within it exists
+            plan = self._plan_to_site(t, r, v, m, t_go, q, switch, base)
             if plan is not None:
-                if ceiling > self.ceiling + 1e-12:
-                    self.events.append((t, "margin"))
-                self.ceiling = ceiling
-                break
+                self.ceiling = base
+        if plan is None:
+            plan = self._lowest_ceiling_plan(t, r, v, m, t_go, q, switch)
         latest = min(self.t_end - LATEST_BEFORE_END_S, self.t_f0 + self.options.touchdown_lead_s)
-        if plan is None and self.t_f < latest - 1e-6:  # the touchdown lead is the last reserve: land later
+        # the touchdown lead is the last reserve: land later, when the horizon was short for the thrust (a terrain-free
+        # plan was missing); not when the terrain's pieces were (a path that cannot clear a step now, at T_max)
+        if plan is None and self._missing == "none" and self.t_f < latest - 1e-6:
             t_late = latest - t
             plan = self._plan_to_site(t, r, v, m, t_late, q, switch, 1.0)
             if plan is not None:
                 self.t_f = t + t_late
+                self.max_ceiling = 1.0
                 self.events.append((t, "late"))
         if plan is None:
             self.events.append((t, "infeasible"))
@@ -512,6 +598,54 @@ class LCVXMPC:
         self.solve_ms.append((time.perf_counter() - start) * 1e3)
         self.cpu_ms.append((time.process_time() - cpu) * 1e3)
 
+    def _lowest_ceiling_plan(self, t: float, r, v, m: float, t_go: float, q, switch) -> Plan | None:
+        """The plan at the lowest step of the thrust ceiling, from the flight's ceiling up to T_max, that has one.
+
+        The flight's ceiling first: it has the plan of almost every re-plan. When it has none: a plan's
+        feasibility grows with the ceiling (a higher ceiling relaxes one bound of the same problem), so the
+        steps above are searched by bisection, after T_max (no plan there: none at any step). When the plan
+        missing at the flight's ceiling was the terrain-free one, the least ceiling of the terrain-free plans
+        (:func:`least_ceiling`, one solve) skips the steps below it and is tried first. Where the feasibility is
+        monotone this finds the step that trying every step upwards finds (the rule before,
+        docs/lcvx-mpc.md), in at most 6 attempts instead of 8, and in 2 when the least ceiling is right.
+        """
+        steps = self._ceilings()
+        args = (t, r, v, m, t_go, q, switch)
+        plan = self._plan_to_site(*args, steps[0])
+        if plan is not None or len(steps) == 1:
+            return plan
+        lo = 1
+        if self._missing == "none":  # no terrain-free plan: skip the steps below its least ceiling
+            needed = least_ceiling(mpc_problem(self.cfg, "none", ceiling=steps[0]), r, v, m, t_go, q, steps[0])
+            if needed is None:
+                return None  # none up to T_max
+            lo = max(1, next((i for i, c in enumerate(steps) if c >= needed - CEILING_TOL), len(steps) - 1))
+            plan = self._plan_to_site(*args, steps[lo])
+            if plan is not None:
+                return self._raised(t, steps[lo], plan)
+            lo += 1
+            if lo == len(steps):
+                return None
+        hi = len(steps) - 1
+        plan = self._plan_to_site(*args, steps[hi])
+        if plan is None:
+            return None
+        while lo < hi:  # no plan below steps[lo]; a plan at steps[hi]
+            mid = (lo + hi) // 2
+            found = self._plan_to_site(*args, steps[mid])
+            if found is not None:
+                hi, plan = mid, found
+            else:
+                lo = mid + 1
+        return self._raised(t, steps[hi], plan)
+
+    def _raised(self, t: float, ceiling: float, plan: Plan) -> Plan:
+        """``plan``, found at ``ceiling`` above the flight's: the ceiling raised to it, recorded as a release."""
+        self.events.append((t, "margin"))
+        self.ceiling = ceiling
+        self.max_ceiling = max(self.max_ceiling, ceiling)
+        return plan
+
     def _margin(self) -> float:
         """The configured thrust margin of this law (a fraction of T_max)."""
         return self.options.free_thrust_margin if self.free_tf else self.options.thrust_margin
@@ -522,9 +656,15 @@ class LCVXMPC:
         return [min(1.0, self.ceiling + i * CEILING_STEP) for i in range(steps + 1)]
 
     def _plan_to_site(self, t, r, v, m, t_go, q, switch, ceiling) -> Plan | None:
-        """The minimum-fuel plan to the site under the thrust ceiling (terrain-free first), None if infeasible."""
+        """The minimum-fuel plan to the site under the thrust ceiling (terrain-free first), None if infeasible.
+
+        Each solve expands about the warm start ``q`` only (``guess_only``). Sets ``_missing`` to the plan that
+        was infeasible: ``"none"`` (terrain-free) or ``"exact"`` (the exact terrain's, the terrain-free path hit
+        the steps).
+        """
         fast, exact = mpc_problem(self.cfg, "none", ceiling=ceiling), mpc_problem(self.cfg, "exact", ceiling=ceiling)
-        res = fast.solve(r, v, m, t_go, verify=False, q_guess=q, explain=False)
+        self._missing = "none"
+        res = fast.solve(r, v, m, t_go, verify=False, q_guess=q, explain=False, guess_only=True)
         if not res.ok:
             return None
         sw = exact.interval_switches(res.r, res.v, t_go)
@@ -532,8 +672,18 @@ class LCVXMPC:
             res.switch_nodes = sw
             return plan_from_result(res, fast, t)
         self.events.append((t, "terrain"))
+        self._missing = "exact"
         res = exact.solve(
-            r, v, m, t_go, verify=False, q_guess=q, switch_nodes=switch, search_switches=False, explain=False
+            r,
+            v,
+            m,
+            t_go,
+            verify=False,
+            q_guess=q,
+            switch_nodes=switch,
+            search_switches=False,
+            explain=False,
+            guess_only=True,
         )
         if not res.ok:
             return None
@@ -558,8 +708,9 @@ class LCVXMPC:
             re-plans that kept the last plan), ``terrain_replans`` (re-plans that needed the exact terrain
             pieces), ``solve_ms_median``, ``solve_ms_p99``, ``solve_ms_max`` (wall time per re-plan [ms]),
             ``cpu_ms_median``, ``cpu_ms_p99`` (this process's CPU time per re-plan [ms]: the same on a busy machine),
-            ``first_plan_ms``, ``handover_s`` (time of the hand-over to ZEM/ZEV) and ``t_f_s`` (the plans'
-            final time).
+            ``first_plan_ms``, ``handover_s`` (time of the hand-over to ZEM/ZEV), ``t_f_s`` (the plans'
+            final time), ``max_ceiling`` (the highest thrust ceiling a plan was made under, a fraction of T_max)
+            and ``landing_plan``, what the landing was planned as (:meth:`landing_plan`).
         """
         kinds = [k for _, k in self.events]
         ms = np.asarray(self.solve_ms) if self.solve_ms else np.full(1, math.nan)
@@ -580,4 +731,27 @@ class LCVXMPC:
             first_plan_ms=float(self.first_plan_ms),
             handover_s=float(self.handover_s),
             t_f_s=self.t_f,
+            max_ceiling=float(self.max_ceiling),
+            landing_plan=self.landing_plan(),
         )
+
+    def landing_plan(self) -> str:
+        """What the flight's landing was planned as, the least bad first.
+
+        Returns
+        -------
+        str
+            ``"no plan"`` (no plan to the site or the pad up to T_max at any re-plan: ZEM/ZEV all along),
+            ``"landing error"`` (the last plan was G-FOLD's minimum-landing-error plan: the least miss),
+            ``"late"`` (a plan to the site only with a later final time, within the touchdown lead),
+            ``"margin released"`` (plans to the site only above the thrust margin: less reserve against the
+            disturbances than the margin), ``"within margin"`` (every plan within the margin, at the final time).
+        """
+        kinds = {k for _, k in self.events}
+        if self.plan is None:
+            return "no plan"
+        if self.plan.kind == "gfold":
+            return "landing error"
+        if "late" in kinds:
+            return "late"
+        return "margin released" if self.max_ceiling > self._margin() + 1e-12 else "within margin"

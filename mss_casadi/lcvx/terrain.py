@@ -16,6 +16,7 @@ import math
 import cvxpy as cp
 import numpy as np
 
+from mss_casadi.lcvx.canonical import assign
 from mss_casadi.lcvx.common import LENGTH_SCALE, control_points
 from mss_casadi.model.config import Terrain
 
@@ -302,12 +303,12 @@ def set_pieces(prob, switch: tuple[int, ...], start: int) -> None:
         The start piece.
     """
     lat, flo, wn, fn = piece_values(prob, switch, start)
-    prob.p_wlat.value = lat / LENGTH_SCALE
-    prob.p_floor.value = flo / LENGTH_SCALE
+    assign(prob.p_wlat, lat / LENGTH_SCALE)
+    assign(prob.p_floor, flo / LENGTH_SCALE)
     nodes = getattr(prob, "p_node_pieces", None)
     if nodes is not None:  # compact layout
-        nodes[0].value = wn / LENGTH_SCALE
-        nodes[1].value = fn / LENGTH_SCALE
+        assign(nodes[0], wn / LENGTH_SCALE)
+        assign(nodes[1], fn / LENGTH_SCALE)
 
 
 def _clip_switch(n: int, sw) -> tuple[int, ...]:
@@ -527,6 +528,7 @@ def twin(prob, mode: str):
         )
         twins[mode] = other
     other.rho2, other.reuse_solver = prob.rho2, prob.reuse_solver  # rho2: read by its _set_state, _set_expansion
+    other.direct = prob.direct
     other.predicted_stop_kg = prob.predicted_stop_kg
     other.p_rf.value, other.p_vf.value = prob.p_rf.value, prob.p_vf.value
     return other
