@@ -8,10 +8,12 @@ both cases, classifies every state by its reference with the case's disturbance 
 in ``<out>/mpc_safety_classes_seed<S>.json`` so a second call only reads them) and writes
 ``<out>/mpc_safety_seed<S>.md``: per case the runs, the states feasible with the margin, the runs not landed
 safely among them (named) and among the others (named), how the runs from the states infeasible with the margin
-were planned to land (the record's ``landing_plan``) and the mean gap to the fixed-t_f optimum. The optima are the
+were planned to land (the record's ``landing_plan``, and a count of every run's) and the mean gap to the fixed-t_f optimum. The optima are the
 gap study's fixed-t_f references (:func:`mss_casadi.analyses.gap.references.state_references`, t_f = 100 s,
 N = 100, the exact terrain): read from a ``--references`` CSV of the gap study (``ref_fixed_kg``;
 ``figures/gap_runs.csv`` is seed 0's), else solved here and kept in ``<out>/mpc_safety_refs_seed<S>.json``.
+Also ``<out>/mpc_controller_seed<S>.md``: the re-plan counts and solve times (the Monte Carlo study's
+controller table).
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from tqdm import tqdm
 
 from mss_casadi.analyses.gap.references import GapConfig, state_references
 from mss_casadi.analyses.mpcsafety import disturbance_margin, margin_classes
+from mss_casadi.campaign.controllerstats import controller_statistics, controller_table_markdown
 from mss_casadi.campaign.spec import CampaignConfig
 from mss_casadi.model.config import Config
 from mss_casadi.status import LANDED, OPTIMAL
@@ -120,6 +123,8 @@ def main(argv=None) -> int:
     text = "\n".join(lines) + "\n"
     path = out / f"mpc_safety_seed{args.seed}.md"
     path.write_text(text)
+    table = controller_table_markdown(controller_statistics(study.campaign.rows), {LAW: "LCVX-MPC"})
+    (out / f"mpc_controller_seed{args.seed}.md").write_text(table)
     print(text)
     print(f"written: {path}", file=sys.stderr)
     return 0

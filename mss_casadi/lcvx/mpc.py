@@ -16,10 +16,17 @@ each choice are in docs/lcvx-mpc.md.
   mass, so a mass error is absorbed), evaluated at the controller's rate; re-plans every ``replan_s``.
 * **Terminal phase.** With t_go below ``terminal_s`` the command is ZEM/ZEV (eq. classical_acc,
   :func:`~mss_casadi.laws.expressions.zem_zev_acceleration`), so the end t_go -> 0 is well posed.
-* **Fallbacks.** A re-plan to the site that is infeasible or fails: G-FOLD's (Blackmore, Acikmese &
+* **Thrust ceiling.** A re-plan first tries the flight's ceiling (and the margin, when it was released); when
+  that has no plan, the lowest step of the ceiling (:data:`CEILING_STEP`) up to T_max that has one, by
+  bisection after a check at T_max, the steps below the terrain-free plans' least ceiling skipped
+  (:func:`least_ceiling`, one solve). Each re-plan solve expands about the warm start only, stops after
+  :data:`REPLAN_MAX_ITER` iterations, skips Clarabel's iterative refinement and runs Clarabel on the canonical
+  data (:mod:`mss_casadi.lcvx.canonical`).
+* **Fallbacks.** A re-plan to the site that is infeasible or fails: a later touchdown within the touchdown lead
+  (when the terrain-free plan was the one missing), then G-FOLD's (Blackmore, Acikmese &
   Scharf 2010) minimum-landing-error problem (land on the pad, z = 0, as close to the site as the vehicle
   can), then the minimum-fuel problem to that point; when that fails too, the last plan is kept. Every
-  re-plan is recorded (:meth:`LCVXMPC.stats`).
+  re-plan is recorded (:meth:`LCVXMPC.stats`; :meth:`LCVXMPC.landing_plan` says what the landing was planned as).
 * **Free final time** (``lcvx-mpc-free``): the first plan optimises t_f by golden section
   (:func:`mss_casadi.lcvx.tfsearch.solve_free_tf`); the horizon then shrinks to that t_f.
 * **Reproducible.** The compiled problems are shared by the process's controllers, so every solve sets all
@@ -122,9 +129,9 @@ def mpc_problem(cfg: Config, terrain_mode: str, quality: str = "replan", ceiling
         fast = quality == "replan"
         tol = o.tolerance if fast else 1e-9
         options = dict(tol_gap_abs=tol, tol_gap_rel=tol, tol_feas=tol) if o.solver == "CLARABEL" else None
-        if fast and options is not None:
+        if fast and options is not None:  # docs/lcvx-mpc.md "Re-plan time"
             options["max_iter"] = REPLAN_MAX_ITER
-            options["iterative_refinement_enable"] = False
+            options["iterative_refinement_enable"] = False  # 25 % of a solve; the same tolerances are met
         prob = LCVXProblem(
             cfg.vehicle,
             cfg.planet,
