@@ -15,6 +15,8 @@ from mss_casadi.outputs import DEFAULT_OUT
 #: Wall time of ``reproduce --quick`` from a fresh clone on 2 free cores: 330 s with an empty compile cache (34 models
 #: compiled), 214 s with the models compiled; the terrain step is 152 and 112 s of it (README).
 QUICK_TIME = "about 5.5 min on 2 free cores the first time (it compiles 34 models), 3.6 min after"
+#: Wall time of ``reproduce --steps paper`` (the full-size paper steps) on 2 free cores, from the committed manifest.
+PAPER_TIME = "about 6 min"
 
 
 def add_parser(sub) -> None:
@@ -37,7 +39,8 @@ def add_parser(sub) -> None:
         nargs="+",
         metavar="STEP",
         help="run only these steps, keeping the other steps' sections of the run in --out "
-        "(refused if that run had other --quick, --seed or configuration)",
+        "(refused if that run had other --quick, --seed or configuration); 'paper': the paper's figures and tables "
+        f"only (nominal, compare, montecarlo, checks: {PAPER_TIME})",
     )
     add_scenario_args(p, seed=False, state=False)
     p.add_argument(
@@ -51,7 +54,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from mss_casadi.studies.reproduce import STEPS, reproduce
+    from mss_casadi.studies.reproduce import STEPS, expand_steps, reproduce
 
     cfg = config_from_args(args)
     out = out_dir(args.out, args.command)
@@ -65,7 +68,7 @@ def run(args) -> int:
         progress=not args.no_progress,
         store_dir=None if args.out else DEFAULT_OUT,  # the commands' stores, found by montecarlo, gap and realism
     )
-    for name in args.steps or [s.name for s in STEPS]:
+    for name in expand_steps(args.steps) or [s.name for s in STEPS]:
         step = manifest["steps"][name]
         print(f"{name:<12} {step['wall_time_s']:7.1f} s  {len(step['files'])} files")
     print(f"report: {out / 'report.md'}")

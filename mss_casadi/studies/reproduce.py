@@ -207,6 +207,50 @@ STEPS: list[Step] = [
 ]
 
 
+#: Names standing for several steps in ``steps`` (``reproduce --steps paper``): ``paper``, the paper's own figures and
+#: tables (Figs. bigPlot to landingDispersion, Tables 2-3, the checks of its theorems), without the studies beyond it.
+STEP_GROUPS: dict[str, tuple[str, ...]] = {"paper": ("nominal", "compare", "montecarlo", "checks")}
+
+
+def expand_steps(steps: list[str] | None) -> list[str] | None:
+    """``steps`` with each group of :data:`STEP_GROUPS` replaced by its steps, in :data:`STEPS` order, each once.
+
+    Parameters
+    ----------
+    steps : list of str or None
+        Step and group names; None: every step.
+
+    Returns
+    -------
+    list of str or None
+        Step names (None for None).
+
+    Raises
+    ------
+    ConfigError
+        For a name that is neither a step nor a group (the message lists both).
+
+    Examples
+    --------
+    >>> expand_steps(["paper"])
+    ['nominal', 'compare', 'montecarlo', 'checks']
+    >>> expand_steps(["terrain", "nominal"])
+    ['nominal', 'terrain']
+    """
+    if steps is None:
+        return None
+    names = [s.name for s in STEPS]
+    wanted = set()
+    for name in steps:
+        if name in STEP_GROUPS:
+            wanted.update(STEP_GROUPS[name])
+        elif name in names:
+            wanted.add(name)
+        else:
+            raise ConfigError(f"unknown step {name!r}; choose from {names} or the group {list(STEP_GROUPS)}")
+    return [n for n in names if n in wanted]
+
+
 def package_versions() -> dict[str, str]:
     """Versions of Python and of the installed packages the manifest records.
 
@@ -256,7 +300,8 @@ def reproduce(
     progress : bool, optional
         Show the steps' progress bars and lines on stderr (default True).
     steps : list of str or None, optional
-        Names of the steps to run (of :data:`STEPS`); None for every step.
+        Names of the steps to run (of :data:`STEPS`, or a group of :data:`STEP_GROUPS` such as ``"paper"``); None for
+        every step.
     seed : int or None, optional
         One seed for every step that draws (:class:`RunOptions`); None for each step's own seed.
     store_dir : str or pathlib.Path or None, optional
@@ -277,10 +322,7 @@ def reproduce(
         for a folder that holds a run with other options.
     """
     cfg = cfg or Config()
-    names = [s.name for s in STEPS]
-    for name in steps or []:
-        if name not in names:
-            raise ConfigError(f"unknown step {name!r}; choose from {names}")
+    steps = expand_steps(steps)
     if seed is not None:
         seed = validate.integer("seed", seed, 0, "must be a non-negative integer; e.g. 0")
         cfg = cfg.with_(scenario={"seed": seed})

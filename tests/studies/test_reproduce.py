@@ -262,3 +262,19 @@ def test_every_step_gets_the_progress_option(tmp_path, fake_steps, argv, shown):
     assert main(["reproduce", "--quick", "--out", str(tmp_path), *argv]) == 0
     got = _options(fake_steps)
     assert {name: opts.get("progress") for name, (_, opts) in got.items()} == dict.fromkeys(got, shown)
+
+
+def test_steps_paper_runs_the_papers_steps_only(tmp_path, fake_steps, capsys):
+    """Issue 25 item 2: ``--steps paper`` is the paper's figures and tables (nominal, compare, montecarlo, checks)."""
+    assert main(["reproduce", "--quick", "--out", str(tmp_path), "--steps", "paper"]) == 0
+    assert [name for name, _, _ in fake_steps] == ["nominal", "compare", "montecarlo", "checks"]
+    printed = capsys.readouterr().out
+    assert "montecarlo" in printed and "terrain" not in printed and "realism" not in printed
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert list(manifest["steps"]) == ["nominal", "compare", "montecarlo", "checks"]
+
+
+def test_an_unknown_step_names_the_steps_and_the_group(capsys):
+    assert main(["reproduce", "--steps", "paper", "everything"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown step 'everything'" in err and "'paper'" in err and "tfrules" in err
