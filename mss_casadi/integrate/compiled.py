@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -113,15 +114,30 @@ def compile_functions(funs: Sequence[ca.Function], jobs: int | None = None) -> l
     return out
 
 
-#: Seconds of compiling per character of generated C source at -O2 on one core (measured: a 690,000-character
+#: Seconds of compiling per character of generated C code at -O2 on one core (measured: a 690,000-character
 #: period function of MSS-OTALG compiles in about 9 s on a free core of this project's 2-core machine, 13 s under
 #: load 2).
 _SECONDS_PER_CHAR = 9.0 / 690_000
+#: The same for the lines of numeric literals (an elevation map's interpolant table, most of a map model's source),
+#: which the compiler only parses: MSS-OTALG's period function over a 1001 x 1001 map (871,160 characters of code,
+#: 24,690,115 of table, :func:`_source_chars`) compiles in 13.3 s on a free core, 1.3 s more than its code alone.
+_SECONDS_PER_DATA_CHAR = 1.3 / 24_690_000
+_DATA_LINE = re.compile(r"[\s{}]*[-+]?[0-9][0-9eE.+\-, {}]*[,;]?\s*")
+
+
+def _source_chars(src: str) -> tuple[int, int]:
+    """(characters of code, characters of numeric-literal lines) of a generated C source."""
+    data = sum(len(line) for line in src.splitlines() if len(line) > 40 and _DATA_LINE.fullmatch(line))
+    return len(src) - data, data
 
 
 def _estimate_s(jobs, n_jobs: int) -> float:
     """About how long compiling ``jobs`` ((name, source, library) each) takes on ``n_jobs`` cores."""
-    return sum(len(src) for _, src, _ in jobs) * _SECONDS_PER_CHAR / n_jobs
+    total = 0.0
+    for _, src, _ in jobs:
+        code, data = _source_chars(src)
+        total += code * _SECONDS_PER_CHAR + data * _SECONDS_PER_DATA_CHAR
+    return total / n_jobs
 
 
 def _say(text: str) -> None:
