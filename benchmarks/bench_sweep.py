@@ -19,6 +19,7 @@ are compared too: the terminal summaries must agree to 1e-9 relative (``max_rel_
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -32,13 +33,15 @@ TARGET_RATIO = 5.0
 
 _CHILD = r"""
 import json, sys, time
+sys.path.insert(0, sys.argv[3])
+from bench_sweep import row_numbers
 from mss_casadi.analyses.sweep import QUICK_GRID, SweepGrid, run_sweep
 quick, workers = sys.argv[1] == "quick", (None if sys.argv[2] == "default" else int(sys.argv[2]))
 grid = QUICK_GRID if quick else SweepGrid()
 t0 = time.perf_counter()
 res = run_sweep(grid, None, workers=workers, progress=False)
 wall = time.perf_counter() - t0
-rows = [{k: r.get(k) for k in r if not k.startswith("wall")} for point in res.rows for r in point]
+rows = [row_numbers(r) for point in res.rows for r in point]
 print(json.dumps({"wall_s": wall, "points": len(res.points), "runs": sum(len(p) for p in res.rows), "rows": rows}))
 """
 
@@ -55,6 +58,7 @@ def _timed_sweep(quick: bool, compiled_gains: bool, workers: int | None) -> dict
                 _CHILD,
                 "quick" if quick else "full",
                 "default" if workers is None else str(workers),
+                str(Path(__file__).resolve().parent),
             ],
             env=env,
             capture_output=True,
@@ -66,6 +70,12 @@ def _timed_sweep(quick: bool, compiled_gains: bool, workers: int | None) -> dict
         res = json.loads(out.stdout.strip().splitlines()[-1])
         res["libraries"] = len(list(Path(cache).glob("*.so")))
         return res
+
+
+def row_numbers(row) -> dict:
+    """A stored row (:class:`~mss_casadi.campaign.rows.RunRow`) as the JSON-safe dict the two runs are compared by:
+    every field but the wall times (they differ between runs)."""
+    return {k: v for k, v in dataclasses.asdict(row).items() if not k.startswith("wall")}
 
 
 def _numbers(row: dict) -> list[float]:
