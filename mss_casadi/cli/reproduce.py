@@ -12,11 +12,12 @@ from mss_casadi.cli.common import (
 )
 from mss_casadi.outputs import DEFAULT_OUT
 
-#: Wall time of ``reproduce --quick`` from a fresh clone on 2 free cores: 330 s with an empty compile cache (34 models
-#: compiled), 214 s with the models compiled; the terrain step is 152 and 112 s of it (README).
-QUICK_TIME = "about 5.5 min on 2 free cores the first time (it compiles 34 models), 3.6 min after"
-#: Wall time of ``reproduce --steps paper`` (the full-size paper steps) on 2 free cores, from the committed manifest.
-PAPER_TIME = "about 6 min"
+#: Wall time of ``reproduce --quick`` from a fresh clone on 2 free cores: 365 s with an empty compile cache (34 models
+#: compiled), 223 s with the models compiled; the terrain step is 164 and 112 s of it (README).
+QUICK_TIME = "about 6 min on 2 free cores the first time (it compiles 34 models), 3.7 min after"
+#: Wall time of ``reproduce --steps paper`` (the full-size paper steps) from a fresh clone on 2 free cores with an
+#: empty compile cache: 101 s (nominal 6, compare 9, montecarlo 62, checks 22; 4 models compiled; README).
+PAPER_TIME = "about 2 min on 2 free cores"
 
 
 def add_parser(sub) -> None:
