@@ -6,7 +6,7 @@ Every component is drawn from its own child stream of ``numpy.random.SeedSequenc
 ``Generator(PCG64(...))``, so a map is a pure function of its options, and switching one component off leaves the
 others as they were. All components are *added* to the ground (no cookie-cutter erasure of older craters).
 
-Components and the source of each number (the notes of the project: ``/work/shared/notes/terrain.md``):
+Components and the source of each number (each source is cited beside its number below):
 
 * **Craters.** Cumulative size-frequency distribution ``N(>= D) = c (D / 1 km)^-b`` per km^2 between
   ``crater_diameters = (d_min, d_max)``: a truncated Pareto law, positions uniform. The slope ``b = 2``
