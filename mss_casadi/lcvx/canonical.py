@@ -89,7 +89,6 @@ class CanonicalClarabel:
         data, _, _ = problem.get_problem_data(cp.CLARABEL)
         prog = data[cp.settings.PARAM_PROB]
         prog.reduced_A.cache(False)  # what apply_parameters caches for the default (keep_zeros=False)
-        self._prog = prog
         self._tensor = prog.reduced_A.reduced_mat
         indices, indptr, shape = prog.reduced_A.problem_data_index
         self._n = int(prog.x.size)

@@ -338,20 +338,25 @@ class LCVXProblem:
 
     # ----------------------------------------------------------------- solves
     def _solve_once(self) -> str:
-        """One convex solve; returns the cvxpy status (or "solver_error: ...").
+        """One convex solve of this problem (:meth:`solve_problem`)."""
+        return self.solve_problem(self.problem)
+
+    def solve_problem(self, problem: cp.Problem) -> str:
+        """One convex solve of ``problem`` (this problem's, or one built on its variables and Parameters, e.g.
+        G-FOLD's landing-error problem); returns the cvxpy status (or "solver_error: ...").
 
         With :attr:`direct` (CLARABEL, and no search reading the multipliers), Clarabel on the canonical data
         (:class:`~mss_casadi.lcvx.canonical.CanonicalClarabel`, compiled once per problem); else ``problem.solve``.
         """
         if self.direct and self.solver == "CLARABEL" and not (self.screen_moves or self.predicted_stop_kg > 0):
-            return self.canonical(self.problem).solve()
+            return self.canonical(problem).solve()
         try:
             with warnings.catch_warnings():  # "optimal_inaccurate" is reported in the result instead
                 warnings.simplefilter("ignore", UserWarning)
-                self.problem.solve(solver=self.solver, warm_start=self.reuse_solver, **self.solver_options)
+                problem.solve(solver=self.solver, warm_start=self.reuse_solver, **self.solver_options)
         except cp.error.SolverError as exc:
             return f"{SOLVER_ERROR}: {exc}"
-        return self.problem.status
+        return problem.status
 
     def canonical(self, problem: cp.Problem) -> CanonicalClarabel:
         """The :class:`~mss_casadi.lcvx.canonical.CanonicalClarabel` of ``problem`` (this problem's, or one built on

@@ -328,7 +328,7 @@ def landing_error_plan(
         _terrain.set_pieces(prob, switch, start)
     problem = _landing_error_problem(prob)
     set_target(prob, r_f, v_f)
-    if _solve(prob, problem) not in SOLVED:
+    if prob.solve_problem(problem) not in SOLVED:
         return None
     target = np.array(prob.r.value[-1]) * LENGTH_SCALE
     target[2] = r_f[2]
@@ -391,7 +391,7 @@ def least_ceiling(prob: LCVXProblem, r, v, m: float, t_go: float, q_guess: np.nd
     assign(weight, prob.p_mu2.value * (t_max / prob.rho2))
     assign(slope, prob.floor_slope(m, t_go) * t_max)
     assign(room, max(1.0 - ceiling, 0.0))
-    if _solve(prob, problem) not in SOLVED:
+    if prob.solve_problem(problem) not in SOLVED:
         return None
     return ceiling + float(delta.value)
 
@@ -414,17 +414,6 @@ def _ceiling_problem(prob: LCVXProblem) -> tuple:
         ]
         cached = prob.__dict__["_ceiling"] = (cp.Problem(cp.Minimize(delta), cons), weight, slope, room, delta)
     return cached
-
-
-def _solve(prob: LCVXProblem, problem: cp.Problem) -> str:
-    """Solve ``problem`` (built on ``prob``'s variables) as ``prob`` solves (canonical data when ``prob.direct``)."""
-    if prob.direct and prob.solver == "CLARABEL":
-        return prob.canonical(problem).solve()
-    try:
-        problem.solve(solver=prob.solver, warm_start=False, **prob.solver_options)
-    except cp.error.SolverError:
-        return cp.SOLVER_ERROR
-    return problem.status
 
 
 def _landing_error_problem(prob: LCVXProblem) -> cp.Problem:
