@@ -10,7 +10,8 @@ public code zeeshanbasar/atla_unity_implementation, README section 3.5; paramete
   ground under it (at least :data:`MIN_FOOTPRINT_M`), heights from the terrain map (bilinear), optionally with
   Gaussian height noise.
 * **Peaks** (:func:`find_peaks`): the H-maxima transform of the local map with threshold alpha
-  (``skimage.morphology.h_maxima``), the centroids of its regional maxima (``skimage.measure.regionprops``) and
+  (``skimage.morphology.h_maxima``), the centroids of its regional maxima (``skimage.measure.regionprops``'
+  values, taken for all regions at once) and
   their heights, highest first: r_peak is the first. A local map with no maximum of depth alpha gives its
   highest point.
 * **Barriers** (:func:`otbu_barriers`): every update interval (Delta t_1 within Theta of the site, Delta t_2
@@ -186,23 +187,43 @@ def find_peaks(x, y, z, alpha: float, k: int = 1) -> np.ndarray:
     >>> find_peaks(x, y, z, alpha=10.0).round(1).tolist()
     [[10.0, 40.0, 30.0]]
     """
-    from skimage.measure import label, regionprops
+    from skimage.measure import label
     from skimage.morphology import h_maxima
 
     z = np.asarray(z, dtype=float)
-    regions = regionprops(label(h_maxima(z, alpha)))
-    out = []
-    for reg in regions:
-        row, col = reg.centroid
-        i, j = int(row), int(col)  # the centroid's cell (the authors' int(centroid))
-        out.append(
-            (float(np.interp(col, np.arange(x.size), x)), float(np.interp(row, np.arange(y.size), y)), float(z[i, j]))
-        )
+    regions = _centroids(label(h_maxima(z, alpha)))
+    regions.sort(key=lambda c: -z[c[2], c[3]])  # highest first, ties in label order (a stable sort)
+    out = [
+        (float(np.interp(col, np.arange(x.size), x)), float(np.interp(row, np.arange(y.size), y)), float(z[i, j]))
+        for row, col, i, j in regions[:k]
+    ]
     if not out:
         top = np.unravel_index(int(np.argmax(z)), z.shape)
         out.append((float(x[top[1]]), float(y[top[0]]), float(z[top])))
-    out.sort(key=lambda p: -p[2])
-    return np.array(out[:k], dtype=float)
+    return np.array(out, dtype=float)
+
+
+def _centroids(labels: np.ndarray) -> list[tuple[float, float, int, int]]:
+    """Each labelled region's centroid (row, col) and its cell, in label order: ``regionprops``' values, bit for bit.
+
+    ``skimage.measure.regionprops`` builds an object per region (about 40 us each; a rough map's sensor view has
+    dozens of regions at every update). Its centroid is the mean over axis 0 of the region's (row, col) pairs as
+    floats in raster order; this takes the same pairs in the same order and the same mean, for every region at
+    once.
+    """
+    flat = labels.ravel()
+    cells = np.flatnonzero(flat)
+    if cells.size == 0:
+        return []
+    lab = flat[cells]
+    cells = cells[np.argsort(lab, kind="stable")]  # by label, raster order within each
+    ends = np.cumsum(np.bincount(lab)[1:])
+    coords = np.column_stack(np.divmod(cells, labels.shape[1])).astype(float)
+    out = []
+    for seg in np.split(coords, ends[:-1]):
+        row, col = seg.mean(axis=0)
+        out.append((float(row), float(col), int(row), int(col)))  # the centroid's cell (the authors' int(centroid))
+    return out
 
 
 def orbital_high_point(ms: MapSite) -> np.ndarray:

@@ -56,6 +56,33 @@ def test_a_map_without_a_deep_maximum_gives_its_highest_point():
     np.testing.assert_allclose(find_peaks(x, y, z, alpha=10.0), [[9.0, 0.0, 0.9]], atol=1e-12)
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_the_centroids_are_regionprops_bit_for_bit(seed):
+    """``_centroids`` replaced ``skimage.measure.regionprops`` (the cost of a rough map's dozens of regions): the
+    same centroids to the last bit, in the same order, over rough noisy maps with many H-maxima regions."""
+    from skimage.measure import label, regionprops
+    from skimage.morphology import h_maxima
+
+    from mss_casadi.laws.otbu import _centroids
+
+    rng = np.random.default_rng(seed)
+    x = y = np.linspace(-200.0, 200.0, 100)
+    z = _hills(x, y, [(rng.uniform(-150, 150), rng.uniform(-150, 150), 80.0, 60.0) for _ in range(4)])
+    z = z + rng.normal(0.0, 3.0 * (seed + 1), z.shape)  # up to dozens of regions at alpha = 5 m
+    labels = label(h_maxima(z, 5.0))
+    ours = _centroids(labels)
+    theirs = [r.centroid for r in regionprops(labels)]
+    assert len(theirs) >= 2 and len(ours) == len(theirs)
+    for (row, col, i, j), (r0, c0) in zip(ours, theirs):
+        assert (row, col) == (r0, c0) and (i, j) == (int(r0), int(c0))
+
+
+def test_no_region_gives_no_centroid():
+    from mss_casadi.laws.otbu import _centroids
+
+    assert _centroids(np.zeros((5, 5), dtype=int)) == []
+
+
 @pytest.mark.parametrize(
     "b_nu, r_z, expected",
     [
