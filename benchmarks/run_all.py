@@ -9,7 +9,9 @@ path's time, their ratio (baseline / new: above 1 is faster) and the target rati
 (``lcvx_mpc``: the analytic laws' time per run over lcvx-mpc's; its target is the ratio at which a 300-state,
 two-case campaign fits in 10 minutes on 2 cores; ``cvodes_one_call``: 1.0, issue 14's 3x withdrawn, see
 ``bench_cvodes.TARGET_RATIO``; ``campaign_scaling``: 2 pool workers against 1 at the largest size, its ``table``
-every executor, worker count and size).
+every executor, worker count and size; ``compile_level``: the period functions' compile time at -O2 over -O1, target
+1 (the same call time and bits are its point); ``cold_start``: ``reproduce --quick`` with an empty compile cache,
+compiled at -O2 (the baseline) and at -O1).
 
 ``--json`` prints a JSON list on stdout and nothing else (strict JSON: a NaN or infinity is null): one object per
 benchmark with ``name``, ``baseline_s``, ``new_s``, ``ratio``, ``target_ratio`` and ``met``, the benchmark's own
@@ -52,6 +54,8 @@ BENCHMARKS = (
     ("lcvx_mpc", "bench_mpc", "bench_lcvx_mpc"),  # issue 13: time per run of lcvx-mpc against the analytic laws
     ("terrain_map_vs_steps", "bench_terrain", "bench_terrain_map_vs_steps"),  # over a 1001 x 1001 map / the steps
     ("campaign_scaling", "bench_scaling", "bench_campaign_scaling"),  # issue 25: runs/s against runs and workers
+    ("compile_level", "bench_compile", "bench_compile_level"),  # issue 25: -O1 against -O2, compile and call time
+    ("cold_start", "bench_compile", "bench_cold_start"),  # issue 25: reproduce --quick with an empty compile cache
 )
 SKIPPED_WHEN_QUICK = {"reproduce_full"}
 

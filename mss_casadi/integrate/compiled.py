@@ -1,7 +1,7 @@
 """Compilation of CasADi functions into shared libraries cached on disk (the campaign integrator's C code).
 
 CasADi's code generator writes the C source of a function; it is compiled once with the system C compiler (flags:
--O2, no fast-math, no FMA contraction) into a shared library in the cache folder (``MSS_CASADI_CACHE``, default
+-O1, no fast-math, no FMA contraction: :data:`_CFLAGS`) into a shared library in the cache folder (``MSS_CASADI_CACHE``, default
 ``~/.cache/mss-casadi``), named by a hash of the source, the flags and CasADi's version: a changed model or
 integrator gets a new library, and every process loads the cached one. Without a compiler (or with
 ``MSS_CASADI_NO_COMPILE=1``) the function itself is returned (CasADi's virtual machine: slower, same model).
@@ -25,7 +25,9 @@ from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["compile_function", "compile_functions", "compiled_available"]
+from mss_casadi.errors import ConfigError
+
+__all__ = ["compile_function", "compile_functions", "compiled_available", "OPT_LEVEL_ENV"]
 
 
 def _cache_dir() -> Path:
@@ -43,7 +45,36 @@ def compiled_available() -> bool:
     return _compiler() is not None
 
 
-_CFLAGS = ("-O2", "-fPIC", "-shared", "-fno-fast-math", "-ffp-contract=off")
+#: The compiler's flags. -O1, not -O2: the generated period functions are long straight-line code, which -O1 compiles
+#: 30-45 % faster at the same speed of the compiled code (period functions of MSS-OTALG, aug. OSG and OGL, 0.4-0.7
+#: million characters, on a free core: 8.6 / 5.2 / 3.1 s at -O1 against 12.3 / 8.2 / 5.7 s at -O2, each call within
+#: 10 % of -O2's, ``benchmarks/bench_compile.py``). Without fast-math and FMA contraction the optimisation level
+#: does not change the arithmetic (x86-64's SSE2 floating point): the same bits at -O0, -O1 and -O2, tested. -O0
+#: compiles 3-5x faster again but its code runs 3x slower.
+_CFLAGS = ("-O1", "-fPIC", "-shared", "-fno-fast-math", "-ffp-contract=off")
+#: Environment variable: the optimisation level, 0-3 (unset: :data:`_CFLAGS`' 1). "2" compiles as before this
+#: version (the baseline of ``benchmarks/bench_compile.py``). The level is part of a library's name in the cache,
+#: so libraries of different levels sit side by side.
+OPT_LEVEL_ENV = "MSS_CASADI_OPT_LEVEL"
+#: Compile time at each level relative to -O1 (measured on MSS-OTALG's period function; -O3 taken as -O2).
+_LEVEL_COST = {"0": 2.6 / 8.6, "1": 1.0, "2": 12.3 / 8.6, "3": 12.3 / 8.6}
+
+
+def _level() -> str:
+    """The optimisation level: :data:`OPT_LEVEL_ENV`, else 1."""
+    level = os.environ.get(OPT_LEVEL_ENV, "").strip()
+    if level in ("", "1"):
+        return "1"
+    if level not in _LEVEL_COST:
+        raise ConfigError(
+            f"{OPT_LEVEL_ENV} = {level!r} is not an optimisation level; give 0, 1, 2 or 3 (or unset it for 1)"
+        )
+    return level
+
+
+def _cflags() -> tuple[str, ...]:
+    """The compiler's flags: :data:`_CFLAGS` at the level of :func:`_level`."""
+    return (f"-O{_level()}", *_CFLAGS[1:])
 
 
 def compile_function(fun: ca.Function) -> tuple[ca.Function, bool]:
@@ -114,10 +145,9 @@ def compile_functions(funs: Sequence[ca.Function], jobs: int | None = None) -> l
     return out
 
 
-#: Seconds of compiling per character of generated C code at -O2 on one core (measured: a 690,000-character
-#: period function of MSS-OTALG compiles in about 9 s on a free core of this project's 2-core machine, 13 s under
-#: load 2).
-_SECONDS_PER_CHAR = 9.0 / 690_000
+#: Seconds of compiling per character of generated C code at :data:`_CFLAGS` on one core (measured: a 690,939-character
+#: period function of MSS-OTALG compiles in 8.6 s at -O1 on a free core of this project's 2-core machine).
+_SECONDS_PER_CHAR = 8.6 / 690_939
 #: The same for the lines of numeric literals (an elevation map's interpolant table, most of a map model's source),
 #: which the compiler only parses: MSS-OTALG's period function over a 1001 x 1001 map (871,160 characters of code,
 #: 24,690,115 of table, :func:`_source_chars`) compiles in 13.3 s on a free core, 1.3 s more than its code alone.
@@ -136,7 +166,7 @@ def _estimate_s(jobs, n_jobs: int) -> float:
     total = 0.0
     for _, src, _ in jobs:
         code, data = _source_chars(src)
-        total += code * _SECONDS_PER_CHAR + data * _SECONDS_PER_DATA_CHAR
+        total += code * _SECONDS_PER_CHAR * _LEVEL_COST[_level()] + data * _SECONDS_PER_DATA_CHAR
     return total / n_jobs
 
 
@@ -152,7 +182,7 @@ def _library(fun: ca.Function) -> tuple[str, Path]:
     cg = ca.CodeGenerator(name + ".c", {"with_header": False})
     cg.add(fun)
     src = cg.dump()
-    key = hashlib.sha256((src + " ".join(_CFLAGS) + ca.__version__).encode()).hexdigest()[:20]  # type: ignore[attr-defined]
+    key = hashlib.sha256((src + " ".join(_cflags()) + ca.__version__).encode()).hexdigest()[:20]  # type: ignore[attr-defined]
     return src, _cache_dir() / f"{name}_{key}.so"
 
 
@@ -164,7 +194,7 @@ def _build(cc: str, name: str, src: str, lib: Path) -> str:
             c_file = Path(tmp) / f"{name}.c"
             c_file.write_text(src)
             so_tmp = Path(tmp) / f"{name}.so"
-            subprocess.run([cc, *_CFLAGS, "-o", str(so_tmp), str(c_file), "-lm"], check=True, capture_output=True)
+            subprocess.run([cc, *_cflags(), "-o", str(so_tmp), str(c_file), "-lm"], check=True, capture_output=True)
             os.replace(so_tmp, lib)  # atomic: concurrent builders of the same key agree
     except (OSError, subprocess.CalledProcessError) as exc:
         detail = getattr(exc, "stderr", b"") or b""

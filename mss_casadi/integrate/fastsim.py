@@ -10,7 +10,7 @@
   step across a jump.
 * One output period is one CasADi function (a flat SX function of checked steps, and the halving levels behind
   ``Function.if_else`` for the periods that need them). It is turned into C by CasADi's code generator and compiled
-  once with the system C compiler (flags: -O2, no fast-math, no FMA contraction) into a shared library cached on disk
+  once with the system C compiler (flags: -O1, no fast-math, no FMA contraction) into a shared library cached on disk
   (``MSS_CASADI_CACHE``, default ``~/.cache/mss-casadi``, named by a hash of the source: a changed model or integrator
   gets a new library); worker processes load the cached library. Without a compiler (or with
   ``MSS_CASADI_NO_COMPILE=1``) the same function runs in CasADi's virtual machine, slower but with the same model.
