@@ -1,7 +1,7 @@
 """Benchmarks of compiling the campaign integrator: the optimisation level, and a new user's cold start.
 
     python benchmarks/bench_compile.py [--laws mss-otalg,aug-osg,ogl] [--json]   # -O1 against -O2, per law
-    python benchmarks/bench_compile.py --cold-start [--json]                    # reproduce --quick, empty cache
+    python benchmarks/bench_compile.py --cold-start [--keep DIR] [--json]       # reproduce --quick, empty cache
 
 (a) ``compile_level``: each law's period function (the campaign model of the paper's configuration, 20 RK4 steps per
     period) compiled into an empty cache folder at -O2 (the level before this version, the baseline) and at -O1
@@ -10,7 +10,7 @@
     the same bits on it. The ratio is -O2's compile time over -O1's.
 (b) ``cold_start``: ``mss-casadi reproduce --quick`` in a fresh process with an empty compile cache, at -O2 (the
     baseline) and at -O1 (new), each into a new folder; the wall time of each, the libraries each compiled, and
-    whether every table the two wrote is the same file. The target of issue 25 is a ratio of 4 and a cold quick
+    whether every table the two wrote is the same (their timing columns, :data:`TIMING`, left out). The target of issue 25 is a ratio of 4 and a cold quick
     reproduction under 2 minutes.
 """
 
@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -94,8 +95,33 @@ def bench_compile_level(quick: bool = False, laws=LAWS) -> dict:
     }
 
 
-def _tables(folder: Path) -> dict[str, bytes]:
-    return {p.name: p.read_bytes() for p in folder.glob("*") if p.suffix in (".csv", ".md", ".tex")}
+#: Table columns that hold the run's own timing (wall, compute, CPU and re-plan times), which no two runs share.
+TIMING = re.compile(r"wall|compute_s|cpu|re-plans", re.IGNORECASE)
+
+
+def _without_timing(text: str, sep: str) -> str:
+    """A table file's text with its timing columns (:data:`TIMING`) removed from each table (csv: ``sep`` ",";
+    Markdown: "|", a table's first row its header)."""
+    out, drop = [], None
+    for line in text.splitlines():
+        if sep not in line or (sep == "|" and not line.startswith("|")):
+            out.append(line)
+            drop = None
+            continue
+        cells = line.split(sep)
+        if drop is None:  # a table's header
+            drop = {i for i, c in enumerate(cells) if TIMING.search(c)}
+        out.append(sep.join(c for i, c in enumerate(cells) if i not in drop))
+    return "\n".join(out)
+
+
+def _tables(folder: Path) -> dict[str, str]:
+    """Every table the run wrote (not report.md, which has the steps' times), its timing columns removed."""
+    return {
+        p.name: _without_timing(p.read_text(), "," if p.suffix == ".csv" else "|")
+        for p in sorted(folder.glob("*"))
+        if p.suffix in (".csv", ".md", ".tex") and p.name != "report.md"
+    }
 
 
 def cold_point(level: str, folder: Path) -> tuple[float, int]:
@@ -108,11 +134,14 @@ def cold_point(level: str, folder: Path) -> tuple[float, int]:
     return time.perf_counter() - t0, len(list(cache.glob("*.so")))
 
 
-def bench_cold_start(quick: bool = False) -> dict:
-    """The quick reproduction with an empty compile cache, -O2 against -O1 (module docstring, (b))."""
+def bench_cold_start(quick: bool = False, keep: Path | None = None) -> dict:
+    """The quick reproduction with an empty compile cache, -O2 against -O1 (module docstring, (b)); ``keep``: a new
+    folder that keeps both runs and their caches (default a temporary one)."""
     with tempfile.TemporaryDirectory() as tmp:
-        (tb, nb), (tn, nn) = (cold_point(lv, Path(tmp) / f"O{lv}") for lv in LEVELS)
-        ta, tnew = _tables(Path(tmp) / f"O{LEVELS[0]}"), _tables(Path(tmp) / f"O{LEVELS[1]}")
+        where = Path(keep) if keep is not None else Path(tmp)
+        where.mkdir(parents=True, exist_ok=False)
+        (tb, nb), (tn, nn) = (cold_point(lv, where / f"O{lv}") for lv in LEVELS)
+        ta, tnew = _tables(where / f"O{LEVELS[0]}"), _tables(where / f"O{LEVELS[1]}")
     differing = sorted(k for k in ta.keys() | tnew.keys() if ta.get(k) != tnew.get(k))
     return {
         "name": "cold_start",
@@ -132,9 +161,14 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--laws", default=",".join(LAWS), help="comma-separated laws of (a)")
     ap.add_argument("--cold-start", action="store_true", help="(b) instead of (a)")
+    ap.add_argument("--keep", help="--cold-start: a new folder that keeps both runs and their compile caches")
     ap.add_argument("--json", action="store_true", help="print the result as JSON")
     a = ap.parse_args(argv)
-    res = bench_cold_start() if a.cold_start else bench_compile_level(laws=tuple(x for x in a.laws.split(",") if x))
+    res = (
+        bench_cold_start(keep=a.keep)
+        if a.cold_start
+        else bench_compile_level(laws=tuple(x for x in a.laws.split(",") if x))
+    )
     if a.json:
         print(json.dumps(res, indent=2))
         return 0

@@ -141,11 +141,16 @@ _BUILD_LOCK = threading.Lock()  # SX graph construction is not thread-safe (thre
 
 @law_cache(32)
 def _period(law: str, mcfg: Config | RuntimeModel, n_steps: int) -> ca.Function:
-    """The period function of one model, named for its library (before compilation)."""
+    """The period function of one model, named for its library (before compilation).
+
+    A sampled flight's period function (a controller law, or a guidance rate) integrates the plant under the held
+    command, an input: its code is the same for every law of the same model (the OTBU laws and lcvx-mpc over a
+    map, the four laws at one guidance rate), so it is named ``period_held_<n>`` and they share one library (the
+    library's name also hashes the code, so a model whose code differs still gets its own).
+    """
     F = period_function(law, mcfg, n_steps)
-    return ca.Function(
-        f"period_{law.replace('-', '_')}_{n_steps}", F.mx_in(), F.call(F.mx_in()), F.name_in(), F.name_out()
-    )
+    label = "held" if sampled(law, mcfg) else law.replace("-", "_")
+    return ca.Function(f"period_{label}_{n_steps}", F.mx_in(), F.call(F.mx_in()), F.name_in(), F.name_out())
 
 
 @law_cache(32)
