@@ -8,8 +8,9 @@
     (the new default, :data:`mss_casadi.integrate.compiled._CFLAGS`), in one fresh process per level; the compile
     time and the time of one call of the compiled function on the nominal state, and whether the two levels give
     the same bits on it. The ratio is -O2's compile time over -O1's.
-(b) ``cold_start``: ``mss-casadi reproduce --quick`` in a fresh process with an empty compile cache, at -O2 (the
-    baseline) and at -O1 (new), each into a new folder; the wall time of each, the libraries each compiled, and
+(b) ``cold_start``: ``mss-casadi reproduce --quick`` in a fresh process with an empty compile cache, compiled as
+    before issue 25 (the baseline: -O2, one library per law, ``MSS_CASADI_PER_LAW_LIBRARIES=1``) and as now (-O1, the
+    sampled flights' period library shared by the laws of a model), each into a new folder; the wall time of each, the libraries each compiled, and
     whether every table the two wrote is the same (their timing columns, :data:`TIMING`, left out). The target of issue 25 is a ratio of 4 and a cold quick
     reproduction under 2 minutes.
 """
@@ -53,8 +54,11 @@ print(json.dumps({"compiled": ok, "compile_s": compile_s, "call_s": (time.perf_c
 """
 
 
-def _env(level: str, cache: Path) -> dict:
-    return {**os.environ, "MSS_CASADI_OPT_LEVEL": level, "MSS_CASADI_CACHE": str(cache), "MSS_CASADI_QUIET": "1"}
+def _env(level: str, cache: Path, per_law: bool = False) -> dict:
+    """The environment of a child: the optimisation level, its own cache and, for the baseline of the cold start,
+    one library per law (:data:`mss_casadi.integrate.fastsim.PER_LAW_ENV`)."""
+    env = {**os.environ, "MSS_CASADI_OPT_LEVEL": level, "MSS_CASADI_CACHE": str(cache), "MSS_CASADI_QUIET": "1"}
+    return {**env, "MSS_CASADI_PER_LAW_LIBRARIES": "1" if per_law else "0"}
 
 
 def level_point(law: str, level: str) -> dict:
@@ -96,7 +100,7 @@ def bench_compile_level(quick: bool = False, laws=LAWS) -> dict:
 
 
 #: Table columns that hold the run's own timing (wall, compute, CPU and re-plan times), which no two runs share.
-TIMING = re.compile(r"wall|compute_s|cpu|re-plans", re.IGNORECASE)
+TIMING = re.compile(r"wall|compute|cpu|re-plans", re.IGNORECASE)
 
 
 def _without_timing(text: str, sep: str) -> str:
@@ -130,7 +134,7 @@ def cold_point(level: str, folder: Path) -> tuple[float, int]:
     cache.mkdir()
     t0 = time.perf_counter()
     cmd = [sys.executable, "-m", "mss_casadi.cli", "reproduce", "--quick", "--out", str(folder), "--no-progress"]
-    subprocess.run(cmd, env=_env(level, cache), check=True, stdout=subprocess.DEVNULL)
+    subprocess.run(cmd, env=_env(level, cache, per_law=level == LEVELS[0]), check=True, stdout=subprocess.DEVNULL)
     return time.perf_counter() - t0, len(list(cache.glob("*.so")))
 
 

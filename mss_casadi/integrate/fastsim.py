@@ -96,6 +96,9 @@ MODEL_T_F = 100.0
 #: Environment variable: "1" compiles t_f and the gains into the model as before this version (one library per gain
 #: set and t_f; the baseline of ``benchmarks/bench_sweep.py``); unset or "0": they are run-time parameters.
 COMPILED_GAINS_ENV = "MSS_CASADI_COMPILED_GAINS"
+#: Environment variable: "1" names every sampled flight's period function by its law, as before this version (one
+#: library per law where the code is the same; the baseline of ``benchmarks/bench_compile.py``'s cold start).
+PER_LAW_ENV = "MSS_CASADI_PER_LAW_LIBRARIES"
 
 
 def _runtime(law: str | None) -> bool:
@@ -149,7 +152,8 @@ def _period(law: str, mcfg: Config | RuntimeModel, n_steps: int) -> ca.Function:
     library's name also hashes the code, so a model whose code differs still gets its own).
     """
     F = period_function(law, mcfg, n_steps)
-    label = "held" if sampled(law, mcfg) else law.replace("-", "_")
+    shared = sampled(law, mcfg) and os.environ.get(PER_LAW_ENV, "") in ("", "0")
+    label = "held" if shared else law.replace("-", "_")
     return ca.Function(f"period_{label}_{n_steps}", F.mx_in(), F.call(F.mx_in()), F.name_in(), F.name_out())
 
 

@@ -38,3 +38,14 @@ def test_continuous_laws_keep_their_own_libraries():
     # a held model differs from the continuous one and from another step count
     assert _lib("mss-otalg", cfg.with_(guidance={"rate_hz": 20.0})) != libs["mss-otalg"]
     assert _lib("lcvx-mpc", cfg, 10) != _lib("lcvx-mpc", cfg, 20)
+
+
+def test_the_per_law_baseline_switch_names_each_law(monkeypatch):
+    """``MSS_CASADI_PER_LAW_LIBRARIES=1`` (the cold-start benchmark's baseline) compiles one library per law again."""
+    monkeypatch.setenv(fastsim.PER_LAW_ENV, "1")
+    fastsim._period.cache_clear()
+    try:
+        cfg = Config().with_(guidance={"rate_hz": 20.0})
+        assert _lib("mss-otalg", cfg) != _lib("ogl", cfg)
+    finally:
+        fastsim._period.cache_clear()
