@@ -12,9 +12,9 @@ from mss_casadi.cli.common import (
 )
 from mss_casadi.outputs import DEFAULT_OUT
 
-#: Wall time of ``reproduce --quick`` from a fresh clone on 2 free cores: 365 s with an empty compile cache (34 models
-#: compiled), 223 s with the models compiled; the terrain step is 164 and 112 s of it (README).
-QUICK_TIME = "about 6 min on 2 free cores the first time (it compiles 34 models), 3.7 min after"
+#: Wall time of ``reproduce --quick`` from a fresh clone on 2 free cores: 338 s with an empty compile cache (27 models
+#: compiled), 251 s with the models compiled; the terrain step is 145 and 118 s of it (README).
+QUICK_TIME = "about 6 min on 2 free cores the first time (it compiles 27 models), 4 min after"
 #: Wall time of ``reproduce --steps paper`` (the full-size paper steps) from a fresh clone on 2 free cores with an
 #: empty compile cache: 101 s (nominal 6, compare 9, montecarlo 62, checks 22; 4 models compiled; README).
 PAPER_TIME = "about 2 min on 2 free cores"
