@@ -27,6 +27,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from mss_casadi.integrate.compiled import OPT_LEVEL_ENV
+from mss_casadi.integrate.fastsim import PER_LAW_ENV
+
 LAWS = ("mss-otalg", "aug-osg", "ogl")
 #: The optimisation levels: (baseline, new).
 LEVELS = ("2", "1")
@@ -57,8 +60,8 @@ print(json.dumps({"compiled": ok, "compile_s": compile_s, "call_s": (time.perf_c
 def _env(level: str, cache: Path, per_law: bool = False) -> dict:
     """The environment of a child: the optimisation level, its own cache and, for the baseline of the cold start,
     one library per law (:data:`mss_casadi.integrate.fastsim.PER_LAW_ENV`)."""
-    env = {**os.environ, "MSS_CASADI_OPT_LEVEL": level, "MSS_CASADI_CACHE": str(cache), "MSS_CASADI_QUIET": "1"}
-    return {**env, "MSS_CASADI_PER_LAW_LIBRARIES": "1" if per_law else "0"}
+    env = {**os.environ, OPT_LEVEL_ENV: level, "MSS_CASADI_CACHE": str(cache), "MSS_CASADI_QUIET": "1"}
+    return {**env, PER_LAW_ENV: "1" if per_law else "0"}
 
 
 def level_point(law: str, level: str) -> dict:

@@ -1,22 +1,8 @@
 """benchmarks/bench_compile.py: the tables its two cold starts are compared by (issue 25, item 0)."""
 
-import importlib.util
-import sys
-from pathlib import Path
 
-SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_compile.py"
-
-
-def _bench():
-    spec = importlib.util.spec_from_file_location("bench_compile", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["bench_compile"] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-def test_the_timing_columns_are_left_out_and_the_numbers_kept(tmp_path):
-    b = _bench()
+def test_the_timing_columns_are_left_out_and_the_numbers_kept(tmp_path, load_benchmark):
+    b = load_benchmark("bench_compile")
     md = "Title 1.0\n\n| law | fuel [kg] | wall time [s] |\n|---|---|---|\n| a | 380.43 | 0.6 |\n\nafter 2.0\n"
     (tmp_path / "t.md").write_text(md)
     (tmp_path / "t.csv").write_text("rule,mean_fuel_kg,compute_s\nfixed,399.405,0.57\n")
@@ -28,8 +14,8 @@ def test_the_timing_columns_are_left_out_and_the_numbers_kept(tmp_path):
     assert "Title 1.0" in tables["t.md"] and "after 2.0" in tables["t.md"]
 
 
-def test_a_changed_number_is_a_different_table(tmp_path):
-    b = _bench()
+def test_a_changed_number_is_a_different_table(tmp_path, load_benchmark):
+    b = load_benchmark("bench_compile")
     (tmp_path / "a").mkdir()
     (tmp_path / "b").mkdir()
     (tmp_path / "a" / "t.csv").write_text("rule,mean_fuel_kg,compute_s\nfixed,399.405,0.57\n")

@@ -1,18 +1,7 @@
 """benchmarks/bench_scaling.py (issue 25, item 5): the campaign_scaling entry and its figure from measured points."""
 
-import importlib.util
 import json
 import math
-from pathlib import Path
-
-SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_scaling.py"
-
-
-def _bench():
-    spec = importlib.util.spec_from_file_location("bench_scaling", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _point(executor, workers, runs, wall):
@@ -34,8 +23,8 @@ TABLE = [
 ]
 
 
-def test_entry_takes_the_pool_at_the_largest_size_and_each_efficiency():
-    bench = _bench()
+def test_entry_takes_the_pool_at_the_largest_size_and_each_efficiency(load_benchmark):
+    bench = load_benchmark("bench_scaling")
     e = bench.entry(TABLE, (100, 1000))
     assert e["name"] == "campaign_scaling" and e["target_ratio"] == bench.TARGET_RATIO
     assert (e["baseline_s"], e["new_s"]) == (50.0, 31.25)
@@ -47,13 +36,13 @@ def test_entry_takes_the_pool_at_the_largest_size_and_each_efficiency():
     json.dumps(e, allow_nan=False)
 
 
-def test_entry_without_two_workers_has_no_ratio():
-    e = _bench().entry([p for p in TABLE if p["workers"] == 1], (100, 1000))
+def test_entry_without_two_workers_has_no_ratio(load_benchmark):
+    e = load_benchmark("bench_scaling").entry([p for p in TABLE if p["workers"] == 1], (100, 1000))
     assert e["new_s"] is None and math.isnan(e["ratio"]) and math.isnan(e["dask_ratio"])
 
 
-def test_figure_is_drawn_from_a_saved_run_all_list(tmp_path):
-    bench = _bench()
+def test_figure_is_drawn_from_a_saved_run_all_list(tmp_path, load_benchmark):
+    bench = load_benchmark("bench_scaling")
     saved = tmp_path / "results.json"
     saved.write_text(json.dumps([{"name": "other"}, bench.entry(TABLE, (100, 1000))]))
     out = bench.figure(bench.load_entry(saved), tmp_path / "fig" / "scaling.png")

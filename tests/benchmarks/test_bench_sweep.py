@@ -1,25 +1,12 @@
 """benchmarks/bench_sweep.py: the rows its two cold sweeps are compared by (issue 25, item 3)."""
 
 import dataclasses
-import importlib.util
 import json
 import math
-import sys
-from pathlib import Path
 
 from mss_casadi.campaign.rows import failed_row
 from mss_casadi.campaign.spec import CampaignConfig
 from mss_casadi.campaign.states import sample_initial_states
-
-SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_sweep.py"
-
-
-def _bench():
-    spec = importlib.util.spec_from_file_location("bench_sweep", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["bench_sweep"] = module
-    spec.loader.exec_module(module)
-    return module
 
 
 def _row(wall: float, fuel: float | None = None):
@@ -29,16 +16,16 @@ def _row(wall: float, fuel: float | None = None):
     return row if fuel is None else dataclasses.replace(row, fuel_used_kg=fuel, status="landed")
 
 
-def test_a_stored_row_becomes_json_without_its_wall_time():
+def test_a_stored_row_becomes_json_without_its_wall_time(load_benchmark):
     """The sweeps' rows are RunRow objects (the child read them as dicts before and failed on the default grid)."""
-    bench = _bench()
+    bench = load_benchmark("bench_sweep")
     d = bench.row_numbers(_row(1.5))
     assert not any(k.startswith("wall") for k in d) and d["law"] == "mss-otalg"
     json.dumps(d)  # what the child prints
 
 
-def test_rows_differing_only_in_wall_time_agree_and_a_fuel_change_is_measured():
-    bench = _bench()
+def test_rows_differing_only_in_wall_time_agree_and_a_fuel_change_is_measured(load_benchmark):
+    bench = load_benchmark("bench_sweep")
     a, b = bench.row_numbers(_row(1.0, 350.0)), bench.row_numbers(_row(9.0, 350.0))
     assert bench._max_rel_diff([a], [b]) == 0.0
     c = bench.row_numbers(_row(1.0, 350.0 * (1 + 1e-6)))
